@@ -1,0 +1,27 @@
+# The test suite: one Catch2 executable (every tests/test_*.cpp), each TEST_CASE registered with CTest,
+# plus the install + find_package consumer test.
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+file(GLOB OTFLUID_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
+add_executable(otfluid-tests main.cpp ${OTFLUID_TEST_SOURCES})
+target_link_libraries(otfluid-tests PRIVATE otfluid::otfluid Catch2::Catch2 PNG::PNG GIF::GIF)
+target_compile_options(otfluid-tests PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
+target_compile_definitions(otfluid-tests PRIVATE
+  OTFLUID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  OTFLUID_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+  $<$<TARGET_EXISTS:otfluid-run>:OTFLUID_RUN_EXE="$<TARGET_FILE:otfluid-run>">)
+if(TARGET otfluid-run)
+  add_dependencies(otfluid-tests otfluid-run)
+endif()
+catch_discover_tests(otfluid-tests PROPERTIES TIMEOUT 600)
+
+# Install into a temporary prefix, then configure and build a tiny consumer with find_package(otfluid).
+add_test(NAME install_and_find_package
+  COMMAND ${CMAKE_COMMAND}
+    -DOTFLUID_BUILD_DIR=${PROJECT_BINARY_DIR}
+    -DOTFLUID_WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+    -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 900)
