@@ -15,7 +15,8 @@ std::string format_double(double value);
 
 // A CSV file with a header line; lines starting with '#' before the header are comments kept as
 // `comments` (e.g. "# air_weight=0.25" gives comments["air_weight"] = "0.25"). Every cell must be a finite
-// number; a malformed file throws otfluid::Error naming the file, line and value.
+// number; a malformed file throws otfluid::Error naming the file, line and value. Cells are trimmed of
+// spaces, CRLF line ends are accepted, blank lines may only trail and "#" lines after the header are skipped.
 struct CsvTable {
     std::filesystem::path source;
     std::vector<std::string> columns;

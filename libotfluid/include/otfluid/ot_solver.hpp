@@ -26,6 +26,12 @@ enum class OtStatus {
 };
 std::string_view to_string(OtStatus status);
 
+// How a Newton step's linear system J δ = λ − |C| is solved (docs/design.md, "Newton linear solver").
+enum class NewtonLinearSolver {
+    cholesky,             // Eigen's SimplicialLDLT: exact, cost grows with fill-in
+    conjugate_gradient,   // Eigen's ConjugateGradient with incomplete Cholesky, relative tolerance tied to the error
+};
+
 struct OtDef {
     Box box;
     bool free_surface = false;            // true: the fluid does not fill the box; air weight fixed at 0
@@ -35,6 +41,7 @@ struct OtDef {
     int max_evaluations = 500;            // diagrams built, rejected line-search trials included
     bool keep_boundaries = false;         // store cell boundaries in the returned diagram
     int lbfgs_memory = 10;                // L-BFGS: number of stored correction pairs
+    NewtonLinearSolver linear_solver = NewtonLinearSolver::cholesky;
 };
 
 struct OtResult {

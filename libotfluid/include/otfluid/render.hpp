@@ -30,7 +30,9 @@ struct Palette {
     static constexpr std::uint8_t box_outline = 2;
     static constexpr std::uint8_t first_fluid = 3;   // fluid f, shade s: first_fluid + f * shades + s
     static constexpr int size = 256;                 // padded to a power of two for GIF
-    static std::array<std::array<std::uint8_t, 3>, size> colours();
+    static std::array<std::array<std::uint8_t, 3>, size> colours();   // RGB per index; unused ones black
+    // Fluids cycle through the colours (f mod fluid_colours); shade 0 is darkest, shades-1 lightest,
+    // shades/2 the plain base colour. Out-of-range shades are clamped.
     static std::uint8_t fluid(int fluid_index, int shade);
 };
 
@@ -40,9 +42,12 @@ struct Image {
     std::vector<std::uint8_t> pixels;   // palette indices, row-major, top row first
 };
 
-// `fluid` (per cell, may be empty for one fluid) and `speed` (per cell, may be empty) are optional.
-Image render_diagram(const PowerDiagram& diagram, const Box& box, std::span<const int> fluid,
-                     std::span<const double> speed, const RenderDef& def);
+// `sites` (per cell: the centres of the free-surface arcs, which Cell does not store) may be empty only
+// when no cell has an arc; `fluid` (per cell, may be empty for one fluid) and `speed` (per cell, may be
+// empty) are optional. The image's longer side is def.image_size, y points up (top row = box.max.y), and
+// pixel centres decide coverage. Throws otfluid::Error on mismatched sizes or a bad box / image size.
+Image render_diagram(const PowerDiagram& diagram, const Box& box, std::span<const Vec2> sites,
+                     std::span<const int> fluid, std::span<const double> speed, const RenderDef& def);
 
 // RGB PNG, written atomically. Throws otfluid::Error.
 void write_png(const Image& image, const std::filesystem::path& file);

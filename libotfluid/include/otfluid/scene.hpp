@@ -21,8 +21,11 @@ struct Shape {
     Box rectangle;           // rectangle
 
     double area() const;
-    bool contains(Vec2 p) const;
+    bool contains(Vec2 p) const;  // closed: the boundary belongs to the shape
     Box bounds() const;
+
+    // Compares the fields the kind uses (a rectangle's centre and radius are ignored, and so on).
+    friend bool operator==(const Shape& a, const Shape& b);
 };
 
 enum class Layout {
@@ -38,6 +41,8 @@ struct FluidDef {
     Layout layout = Layout::relaxed;
 
     double area() const;         // Σ shape areas
+
+    friend bool operator==(const FluidDef&, const FluidDef&) = default;
 };
 
 struct OutputDef {
@@ -48,6 +53,8 @@ struct OutputDef {
     int dump_every = 0;          // 0: only the final state
     bool shade_by_speed = false;
     bool cell_edges = true;
+
+    friend bool operator==(const OutputDef&, const OutputDef&) = default;
 };
 
 struct SceneDef {
@@ -62,7 +69,7 @@ struct SceneDef {
     DiagramBackend diagram = DiagramBackend::cgal;
     double tolerance = 1e-6;
     int max_evaluations = 500;
-    std::uint64_t seed = 1;
+    std::uint64_t seed = 1;             // TOML integers are signed: at most 2^63 − 1 in a file
     int relax_iterations = 10;          // relaxed layout: centroid iterations
     double perturbation_amplitude = 0;  // vertical displacement a cos(2π k x / W) sin(π (y − y0) / H)
     int perturbation_wavenumber = 1;
@@ -72,7 +79,13 @@ struct SceneDef {
     double fluid_volume() const;        // Σ fluid areas
     bool free_surface() const;          // fluid volume below the box area by more than 1e-12 relative
     long particle_count() const;
+
+    friend bool operator==(const SceneDef&, const SceneDef&) = default;
 };
+
+// Throws otfluid::Error if the scene is not one parse_scene would accept (same checks, for scenes built
+// in code; messages name the scene instead of a file line). make_simulation calls it.
+void validate_scene(const SceneDef& scene);
 
 // `overrides` are "dotted.key=value" strings applied on top of the file (value in TOML syntax), as
 // otfluid-run's --set does. Every error (syntax, unknown key, wrong type, nan/inf, out-of-range value,
@@ -90,7 +103,9 @@ SceneDef preset_scene(std::string_view name, std::span<const std::string> overri
 // The fully resolved scene as TOML, numbers in shortest round-trip form; parse_scene reads it back equal.
 std::string to_toml(const SceneDef& scene);
 
-// The initial state and stepper definition of a scene (deterministic for a given seed).
+// The initial state and stepper definition of a scene (deterministic for a given seed): positions by the
+// fluids' layouts (docs/scenes.md), zero velocities, one target area per particle (its fluid's area over
+// its particle count), a fluid index per particle only when there are several fluids, no weights.
 struct Simulation {
     StepperDef stepper;
     State state;

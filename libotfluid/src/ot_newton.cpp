@@ -1,0 +1,181 @@
+// Damped Newton for the OT dual (Kitagawa, Mérigot & Thibert 2019; docs/math.md, "Damped Newton").
+// Each iteration solves J δ = λ − |C| with the area Jacobian J of eq. (N1)-(N2), then halves the step
+// until every cell (and the air) keeps at least ε0 = ½ min(min λ_i, smallest area at the start) and the
+// max relative area error falls by the factor (1 − α/2) (N3).
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "ot_problem.hpp"
+
+namespace otfluid::detail {
+namespace {
+
+using SparseMatrix = Eigen::SparseMatrix<double>;
+using Vector = Eigen::VectorXd;
+
+int find_root(std::vector<int>& parent, int i) {
+    while (parent[i] != i) {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    return i;
+}
+
+// The gauge (docs/math.md, (N4)): a connected group of cells that touches no air can shift its weights
+// together without changing any area, so one weight per such group is pinned (δ = 0). Returns the pins.
+std::vector<int> pinned_sites(const PowerDiagram& diagram, const std::vector<JacobianEntry>& entries,
+                              bool free_surface) {
+    const int n = static_cast<int>(diagram.cells.size());
+    std::vector<int> parent(n);
+    std::iota(parent.begin(), parent.end(), 0);
+    for (const JacobianEntry& e : entries)
+        if (e.row < e.col && e.value != 0.0) {
+            const int a = find_root(parent, e.row);
+            const int b = find_root(parent, e.col);
+            if (a != b) parent[std::max(a, b)] = std::min(a, b);
+        }
+    std::vector<char> touches_air(n, 0);
+    if (free_surface)
+        for (int i = 0; i < n; ++i)
+            if (diagram.cells[i].arc_length > 0.0) touches_air[find_root(parent, i)] = 1;
+    std::vector<int> pins;
+    for (int i = 0; i < n; ++i)
+        if (find_root(parent, i) == i && !touches_air[i]) pins.push_back(i);
+    return pins;
+}
+
+}  // namespace
+
+OtResult solve_newton(const OtProblem& problem, std::vector<double> weights) {
+    const OtDef& def = *problem.def;
+    const std::size_t n = problem.size();
+    OtResult result;
+    auto give_up = [&](OtStatus status, std::string reason, PowerDiagram diagram, double error) {
+        result.status = status;
+        result.reason = std::move(reason);
+        result.weights = std::move(weights);
+        result.diagram = std::move(diagram);
+        result.max_relative_area_error = error;
+        return std::move(result);
+    };
+
+    PowerDiagram diagram = problem.diagram(weights);
+    ++result.evaluations;
+    auto has_empty_cell = [](const PowerDiagram& d) {
+        return std::any_of(d.cells.begin(), d.cells.end(), [](const Cell& c) { return c.empty(); });
+    };
+    // Newton needs every cell non-empty at the start (its Jacobian row would vanish): fall back to the
+    // cold start, then to equal weights (each distinct site lies in its own cell).
+    if (has_empty_cell(diagram)) {
+        result.start_had_empty_cells = true;
+        std::vector<std::vector<double>> fallbacks{cold_start_weights(problem.targets, def.free_surface)};
+        fallbacks.emplace_back(n, def.free_surface ? problem.mean_target / 3.141592653589793 : 0.0);
+        for (auto& candidate : fallbacks) {
+            if (result.evaluations >= def.max_evaluations) break;
+            weights = std::move(candidate);
+            diagram = problem.diagram(weights);
+            ++result.evaluations;
+            if (!has_empty_cell(diagram)) break;
+        }
+        if (has_empty_cell(diagram)) {
+            std::size_t empty = 0;
+            while (empty < n && !diagram.cells[empty].empty()) ++empty;
+            const double err = problem.error(diagram);
+            return give_up(OtStatus::failed,
+                           "cell " + std::to_string(empty) +
+                               " stays empty even with equal weights (is its site a duplicate of another?)",
+                           std::move(diagram), err);
+        }
+    }
+
+    double error = problem.error(diagram);
+    result.error_history.push_back(error);
+    const double area_floor = 0.5 * std::min(problem.min_target, problem.smallest_area(diagram));
+
+    std::vector<Eigen::Triplet<double>> triplets;
+    Vector rhs(static_cast<Eigen::Index>(n));
+    Vector step(static_cast<Eigen::Index>(n));
+    std::vector<double> trial(n);
+    while (error > def.tolerance) {
+        if (result.evaluations >= def.max_evaluations)
+            return give_up(OtStatus::limit_reached,
+                           "Newton used its " + std::to_string(def.max_evaluations) +
+                               " diagram evaluations; max relative area error " + format_error(error),
+                           std::move(diagram), error);
+
+        // J δ = λ − |C|  (N3), with one weight per air-free group pinned.
+        const std::vector<JacobianEntry> entries = area_jacobian(diagram, problem.sites, weights, def.free_surface);
+        const std::vector<int> pins = pinned_sites(diagram, entries, def.free_surface);
+        std::vector<char> pinned(n, 0);
+        for (int p : pins) pinned[p] = 1;
+        triplets.clear();
+        triplets.reserve(entries.size());
+        for (const JacobianEntry& e : entries)
+            if (!pinned[e.row] && !pinned[e.col]) triplets.emplace_back(e.row, e.col, e.value);
+        for (int p : pins) triplets.emplace_back(p, p, 1.0);
+        SparseMatrix jacobian(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+        jacobian.setFromTriplets(triplets.begin(), triplets.end());
+        for (std::size_t i = 0; i < n; ++i)
+            rhs[static_cast<Eigen::Index>(i)] = pinned[i] ? 0.0 : problem.targets[i] - diagram.cells[i].area;
+
+        bool solved = false;
+        if (def.linear_solver == NewtonLinearSolver::cholesky) {
+            Eigen::SimplicialLDLT<SparseMatrix> cholesky(jacobian);
+            if (cholesky.info() == Eigen::Success) {
+                step = cholesky.solve(rhs);
+                solved = cholesky.info() == Eigen::Success;
+            }
+        } else {
+            Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower | Eigen::Upper, Eigen::IncompleteCholesky<double>> cg;
+            cg.setTolerance(std::min(0.1, error));
+            cg.setMaxIterations(static_cast<Eigen::Index>(std::max<std::size_t>(1000, n)));
+            cg.compute(jacobian);
+            if (cg.info() == Eigen::Success) {
+                step = cg.solve(rhs);
+                solved = cg.info() == Eigen::Success || cg.error() <= std::min(0.1, error);
+            }
+        }
+        if (!solved || !step.allFinite())
+            return give_up(OtStatus::singular, "the area Jacobian could not be factorised or solved", std::move(diagram),
+                           error);
+
+        // Damping (KMT): α = 1, 1/2, 1/4, ... until the smallest area stays above the floor and the error
+        // decreases by (1 − α/2).
+        double alpha = 1.0;
+        bool accepted = false;
+        for (int halvings = 0; halvings <= 30; ++halvings, alpha *= 0.5) {
+            if (result.evaluations >= def.max_evaluations) break;
+            for (std::size_t i = 0; i < n; ++i) trial[i] = weights[i] + alpha * step[static_cast<Eigen::Index>(i)];
+            PowerDiagram candidate = problem.diagram(trial);
+            ++result.evaluations;
+            const double candidate_error = problem.error(candidate);
+            if (problem.smallest_area(candidate) >= area_floor && candidate_error <= (1.0 - 0.5 * alpha) * error) {
+                weights.swap(trial);
+                diagram = std::move(candidate);
+                error = candidate_error;
+                accepted = true;
+                break;
+            }
+        }
+        if (!accepted) {
+            if (result.evaluations >= def.max_evaluations) continue;  // reported as limit_reached above
+            return give_up(OtStatus::stopped_early,
+                           "Newton damping found no acceptable step (α < 2^-30); max relative area error " +
+                               format_error(error),
+                           std::move(diagram), error);
+        }
+        ++result.iterations;
+        result.error_history.push_back(error);
+    }
+    result.status = OtStatus::converged;
+    result.weights = std::move(weights);
+    result.diagram = std::move(diagram);
+    result.max_relative_area_error = error;
+    return result;
+}
+
+}  // namespace otfluid::detail

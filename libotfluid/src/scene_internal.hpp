@@ -1,0 +1,63 @@
+// What the three parts of the scene layer share: scene.cpp (checks, simulation), scene_toml.cpp (reading
+// and writing TOML, presets) and scene_layout.cpp (initial particle positions). Not installed.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <random>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "otfluid/scene.hpp"
+
+namespace otfluid::detail {
+
+// Where a dotted key of a scene came from ("drop.toml:12", "--set simulation.dt=-1", or "scene drop"
+// for a scene built in code): the start of every error message about that key.
+using KeyLocator = std::function<std::string(std::string_view dotted_key)>;
+
+// Every range and geometry check of docs/scenes.md; the types were checked by whoever built the scene.
+void validate_scene(const SceneDef& scene, const KeyLocator& where);
+
+// Shortest round-trip form of a double that still reads as a TOML float: "0.004", "1.0", "1e-06".
+std::string format_number(double value);
+
+std::string_view to_string(Layout layout);
+std::string_view to_string(Shape::Kind kind);
+
+// The square lattice of a hydrostatic layer (docs/scenes.md, "hydrostatic layout"): `columns` × `rows`
+// squares of side `spacing` filling the layer's rectangle.
+struct HydrostaticLattice {
+    int columns = 1;
+    int rows = 1;
+    double spacing = 0.0;
+};
+// Throws otfluid::Error (prefixed by `where` for the fluid's keys) when the fluid cannot be such a lattice.
+HydrostaticLattice hydrostatic_lattice(const SceneDef& scene, const FluidDef& fluid, std::string_view fluid_key,
+                                       const KeyLocator& where);
+
+// The top row of a hydrostatic layer, relative to its site, in the frame of eq. (H3)-(H4): the cell is
+// [−h/2, h/2] × [bottom, ∞) ∩ disk(0, radius), of area h² and centroid (0, s).
+struct TopRowCell {
+    double bottom = 0.0;
+    double radius = 0.0;
+};
+TopRowCell solve_top_row(double spacing, double sag);
+
+// A uniform double in [0, 1) from the top 53 bits of one draw: the same on every platform, unlike
+// std::uniform_real_distribution.
+inline double uniform01(std::mt19937_64& random) { return static_cast<double>(random() >> 11) * 0x1.0p-53; }
+
+// Positions of one fluid. relaxed_layout draws from `random`; hydrostatic_layout is deterministic.
+std::vector<Vec2> relaxed_layout(const SceneDef& scene, const FluidDef& fluid, std::mt19937_64& random);
+std::vector<Vec2> hydrostatic_layout(const SceneDef& scene, const FluidDef& fluid);
+
+// y += a cos(2π k (x − x0) / W) sin(π (y − y0) / H), then kept strictly inside the box.
+void apply_perturbation(const SceneDef& scene, std::span<Vec2> positions);
+
+// Particles per shape of a relaxed fluid: its count split by area, largest remainder first.
+std::vector<int> particles_per_shape(const FluidDef& fluid);
+
+}  // namespace otfluid::detail
