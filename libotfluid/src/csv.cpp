@@ -107,7 +107,10 @@ CsvTable read_csv(const std::filesystem::path& file) {
         throw Error(name + ":" + std::to_string(line_index + 1) + ": " + why);
     };
 
-    const std::vector<std::string_view> lines = split_lines(text);
+    std::string_view body = text;
+    // Spreadsheets often save UTF-8 with a byte-order mark, which would otherwise stick to the first name.
+    if (body.starts_with("\xEF\xBB\xBF")) body.remove_prefix(3);
+    const std::vector<std::string_view> lines = split_lines(body);
     std::size_t index = 0;
     for (; index < lines.size(); ++index) {
         const std::string_view line = trim(lines[index]);

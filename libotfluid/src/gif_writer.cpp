@@ -3,10 +3,14 @@
 // place, which makes the animation appear whole or not at all.
 #include "otfluid/render.hpp"
 
+#include <fcntl.h>
 #include <gif_lib.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <system_error>
 
@@ -95,9 +99,19 @@ GifWriter::GifWriter(const std::filesystem::path& file, int width, int height, i
     impl_->delay_centiseconds = delay_centiseconds;
     impl_->row.resize(static_cast<std::size_t>(width));
 
+    // Opened here rather than by EGifOpenFileName, which creates files readable by their owner only: with
+    // 0666 the umask decides, as for every other output.
+    const int handle = ::open(impl_->temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (handle < 0) {
+        const int why = errno;
+        impl_->fail("cannot open " + impl_->temporary.string() + ": " + std::strerror(why));
+    }
     int error = 0;
-    impl_->gif.reset(EGifOpenFileName(impl_->temporary.c_str(), false, &error));
-    if (!impl_->gif) impl_->fail("cannot open " + impl_->temporary.string() + ": " + gif_error(error));
+    impl_->gif.reset(EGifOpenFileHandle(handle, &error));   // owns the handle from here on success
+    if (!impl_->gif) {
+        ::close(handle);
+        impl_->fail("cannot open " + impl_->temporary.string() + ": " + gif_error(error));
+    }
     impl_->write_header();
 }
 

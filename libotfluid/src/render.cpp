@@ -13,6 +13,7 @@
 #include <numbers>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "otfluid/atomic_file.hpp"
 #include "otfluid/error.hpp"
@@ -23,7 +24,7 @@ namespace {
 
 using Rgb = std::array<std::uint8_t, 3>;
 
-// Tableau-10 hues: distinct for the usual two or three fluids and readable by most colour-blind viewers.
+// Tableau-10 hues: told apart at a glance, and dark enough at every shade to stand out against white air.
 constexpr std::array<Rgb, Palette::fluid_colours> fluid_base_colours{{
     {31, 119, 180},   // blue
     {255, 127, 14},   // orange
@@ -35,20 +36,17 @@ constexpr std::array<Rgb, Palette::fluid_colours> fluid_base_colours{{
 
 constexpr int mid_shade = Palette::shades / 2;
 
-std::uint8_t mix(std::uint8_t from, double to, double t) {
-    return static_cast<std::uint8_t>(std::lround(from + (to - from) * t));
-}
-
 // Shade s runs from 30 % of the base colour (s = 0) up to the base colour (s = shades/2) and on towards
 // white, stopping at 60 % white so the fastest fluid never looks like air.
 Rgb shaded(Rgb base, int shade) {
     Rgb out{};
     for (int k = 0; k < 3; ++k) {
         const double c = base[k];
-        if (shade <= mid_shade)
-            out[k] = static_cast<std::uint8_t>(std::lround(c * (0.3 + 0.7 * shade / mid_shade)));
-        else
-            out[k] = mix(base[k], 255.0, 0.6 * (shade - mid_shade) / (Palette::shades - 1 - mid_shade));
+        const double value =
+            shade <= mid_shade
+                ? c * (0.3 + 0.7 * shade / mid_shade)
+                : c + (255.0 - c) * 0.6 * (shade - mid_shade) / (Palette::shades - 1 - mid_shade);
+        out[k] = static_cast<std::uint8_t>(std::lround(value));
     }
     return out;
 }
@@ -69,9 +67,10 @@ struct Raster {
 
     // Pixel indices whose centres lie in [lo, hi] along one axis of `count` pixels; empty when first > last.
     static std::pair<int, int> centres_within(double lo_pixels, double hi_pixels, int count) {
-        const double first = std::ceil(lo_pixels - 0.5);
-        const double last = std::floor(hi_pixels - 0.5);
-        return {static_cast<int>(std::max(first, 0.0)), static_cast<int>(std::min(last, count - 1.0))};
+        // Clamped as doubles first: a bound far outside the image must not overflow the cast.
+        const double first = std::clamp(std::ceil(lo_pixels - 0.5), 0.0, static_cast<double>(count));
+        const double last = std::clamp(std::floor(hi_pixels - 0.5), -1.0, count - 1.0);
+        return {static_cast<int>(first), static_cast<int>(last)};
     }
 };
 
@@ -133,6 +132,8 @@ CellShape shape_of(const std::vector<CellVertex>& boundary, std::span<const Vec2
     for (std::size_t k = 0; k < n; ++k) {
         const Vec2 from = boundary[k].start;
         const Vec2 to = boundary[(k + 1) % n].start;
+        if (!std::isfinite(from.x) || !std::isfinite(from.y))
+            throw Error("render_diagram: cell " + std::to_string(cell) + " has a non-finite boundary vertex");
         shape.bounds.add(from);
         if (boundary[k].neighbour != arc_edge) {
             if (norm(to - from) > tolerance) shape.half_planes.push_back({from, to - from});
@@ -142,6 +143,8 @@ CellShape shape_of(const std::vector<CellVertex>& boundary, std::span<const Vec2
             throw Error("render_diagram: cell " + std::to_string(cell) +
                         " has a free-surface arc but no sites were given");
         const Vec2 centre = sites[cell];
+        if (!std::isfinite(centre.x) || !std::isfinite(centre.y))
+            throw Error("render_diagram: site " + std::to_string(cell) + " is not finite");
         const double radius = std::max(norm(from - centre), norm(to - centre));
         shape.has_disk = true;
         shape.disk.centre = centre;
@@ -195,15 +198,32 @@ void fill_cell(const CellShape& shape, const Raster& raster, std::uint8_t colour
     }
 }
 
-// A 1-pixel line in continuous pixel coordinates: one sample per pixel step along the longer axis.
+// A 1-pixel line in continuous pixel coordinates: exactly one pixel per column (or per row, whichever axis
+// the line runs along more), taken where the line crosses that column's centre. Stepping by a parameter
+// instead would skip a pixel now and then to rounding.
 void draw_line(double u0, double v0, double u1, double v1, const Raster& raster, std::uint8_t colour,
                std::vector<std::uint8_t>& pixels) {
-    const double steps = std::ceil(std::max(std::abs(u1 - u0), std::abs(v1 - v0)));
-    const int count = static_cast<int>(std::min(steps, 1e6));
-    for (int k = 0; k <= count; ++k) {
-        const double t = count == 0 ? 0.0 : static_cast<double>(k) / count;
-        const int column = std::clamp(static_cast<int>(std::floor(u0 + t * (u1 - u0))), 0, raster.width - 1);
-        const int row = std::clamp(static_cast<int>(std::floor(v0 + t * (v1 - v0))), 0, raster.height - 1);
+    if (!(std::isfinite(u0) && std::isfinite(v0) && std::isfinite(u1) && std::isfinite(v1))) return;
+    const bool along_columns = std::abs(u1 - u0) >= std::abs(v1 - v0);
+    if (!along_columns) {
+        std::swap(u0, v0);
+        std::swap(u1, v1);
+    }
+    if (u0 > u1) {
+        std::swap(u0, u1);
+        std::swap(v0, v1);
+    }
+    const int major_count = along_columns ? raster.width : raster.height;
+    const int minor_count = along_columns ? raster.height : raster.width;
+    const int first = static_cast<int>(std::clamp(std::floor(u0), 0.0, static_cast<double>(major_count)));
+    const int last = static_cast<int>(std::clamp(std::floor(u1), -1.0, major_count - 1.0));
+    for (int major = first; major <= last; ++major) {
+        const double u = std::clamp(major + 0.5, u0, u1);
+        const double v = u1 > u0 ? v0 + (u - u0) / (u1 - u0) * (v1 - v0) : v0;
+        const int minor = std::clamp(static_cast<int>(std::floor(std::clamp(v, -1.0, minor_count + 1.0))), 0,
+                                     minor_count - 1);
+        const int column = along_columns ? major : minor;
+        const int row = along_columns ? minor : major;
         pixels[static_cast<std::size_t>(row) * raster.width + column] = colour;
     }
 }
