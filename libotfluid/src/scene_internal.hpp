@@ -27,24 +27,31 @@ std::string format_number(double value);
 std::string_view to_string(Layout layout);
 std::string_view to_string(Shape::Kind kind);
 
-// The square lattice of a hydrostatic layer (docs/scenes.md, "hydrostatic layout"): `columns` × `rows`
-// squares of side `spacing` filling the layer's rectangle.
-struct HydrostaticLattice {
-    int columns = 1;
-    int rows = 1;
-    double spacing = 0.0;
-};
-// Throws otfluid::Error (prefixed by `where` for the fluid's keys) when the fluid cannot be such a lattice.
-HydrostaticLattice hydrostatic_lattice(const SceneDef& scene, const FluidDef& fluid, std::string_view fluid_key,
-                                       const KeyLocator& where);
-
-// The top row of a hydrostatic layer, relative to its site, in the frame of eq. (H3)-(H4): the cell is
-// [−h/2, h/2] × [bottom, ∞) ∩ disk(0, radius), of area h² and centroid (0, s).
+// The top row of a hydrostatic layer, relative to its site (docs/scenes.md, "hydrostatic layout"): the
+// cell is [−h/2, h/2] × [bottom, ∞) ∩ disk(0, radius), of area h² and centroid (0, s).
 struct TopRowCell {
     double bottom = 0.0;
     double radius = 0.0;
 };
+// Nested bisection on (bottom, radius) for spacing h and sag s > 0; throws otfluid::Error if it fails.
 TopRowCell solve_top_row(double spacing, double sag);
+
+// A hydrostatic layer (docs/math.md, eq. (H1)-(H4)): `columns` × `rows` sites, spacing h, sag s = ε²ρ|g|.
+// Rows below the top sit at y_floor + h/2 − s + k h, the top row at top_y; the weights that put every
+// cell's centroid s above its site (air weight 0) are row_weights, bottom row first.
+struct HydrostaticLattice {
+    int columns = 1;
+    int rows = 1;
+    double spacing = 0.0;
+    double sag = 0.0;
+    TopRowCell top;
+    double top_y = 0.0;
+    std::vector<double> row_weights;
+};
+// Throws otfluid::Error (prefixed by `where` of the fluid's keys, `fluid_key` being "fluid.0") when the
+// fluid cannot rest as such a lattice: wrong region, a particle count that is no lattice, too soft a fluid.
+HydrostaticLattice hydrostatic_lattice(const SceneDef& scene, const FluidDef& fluid, std::string_view fluid_key,
+                                       const KeyLocator& where);
 
 // A uniform double in [0, 1) from the top 53 bits of one draw: the same on every platform, unlike
 // std::uniform_real_distribution.

@@ -1,0 +1,455 @@
+// The scene layer: TOML parsing and its error messages, overrides, to_toml round trips, the presets,
+// the layouts (relaxed points inside their shapes, the hydrostatic lattice really at rest) and determinism.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "otfluid/error.hpp"
+#include "otfluid/ot_solver.hpp"
+#include "otfluid/scene.hpp"
+#include "otfluid/stepper.hpp"
+
+using namespace otfluid;
+using Catch::Matchers::Contains;
+using Catch::Matchers::WithinAbs;
+using Catch::Matchers::WithinRel;
+
+namespace {
+
+// A small valid scene; tests splice one bad line into it.
+std::string scene_text(const std::string& simulation_extra = "", const std::string& fluid_extra = "") {
+    return "name = \"t\"\n"                                          // line 1
+           "[box]\n"                                                 // 2
+           "min = [0.0, 0.0]\n"                                      // 3
+           "max = [1.0, 1.0]\n"                                      // 4
+           "[simulation]\n"                                          // 5
+           "epsilon = 0.01\n" +                                      // 6
+           simulation_extra +                                        // 7 when given
+           "\n[[fluid]]\n"
+           "particles = 50\n" +
+           fluid_extra +
+           "\nregion = [{ shape = \"disk\", centre = [0.5, 0.5], radius = 0.2 }]\n";
+}
+
+std::string error_of(const std::string& text, std::vector<std::string> overrides = {}) {
+    try {
+        parse_scene(text, "bad.toml", overrides);
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "no error";
+}
+
+std::string two_fluids(const std::string& first_region, const std::string& second_region) {
+    return "[[fluid]]\nname = \"water\"\nparticles = 20\nregion = [" + first_region +
+           "]\n[[fluid]]\nname = \"oil\"\nparticles = 20\nregion = [" + second_region + "]\n";
+}
+
+void check_same(const SceneDef& a, const SceneDef& b) {
+    CHECK(a.name == b.name);
+    CHECK(a.box == b.box);
+    CHECK(a.gravity == b.gravity);
+    CHECK(a.epsilon == b.epsilon);
+    CHECK(a.dt == b.dt);
+    CHECK(a.steps == b.steps);
+    CHECK(a.restitution == b.restitution);
+    CHECK(a.solver == b.solver);
+    CHECK(a.diagram == b.diagram);
+    CHECK(a.tolerance == b.tolerance);
+    CHECK(a.max_evaluations == b.max_evaluations);
+    CHECK(a.seed == b.seed);
+    CHECK(a.relax_iterations == b.relax_iterations);
+    CHECK(a.perturbation_amplitude == b.perturbation_amplitude);
+    CHECK(a.perturbation_wavenumber == b.perturbation_wavenumber);
+    CHECK(a.output == b.output);
+    REQUIRE(a.fluids.size() == b.fluids.size());
+    for (std::size_t f = 0; f < a.fluids.size(); ++f) {
+        CHECK(a.fluids[f].name == b.fluids[f].name);
+        CHECK(a.fluids[f].density == b.fluids[f].density);
+        CHECK(a.fluids[f].particles == b.fluids[f].particles);
+        CHECK(a.fluids[f].layout == b.fluids[f].layout);
+        CHECK(a.fluids[f].region == b.fluids[f].region);
+    }
+    CHECK(a == b);
+}
+
+}  // namespace
+
+TEST_CASE("presets: drop first, each parses and makes a simulation of the right size", "[scene]") {
+    const std::vector<std::string> names = preset_names();
+    REQUIRE(names.size() == 6);
+    CHECK(names[0] == "drop");
+    for (const char* expected : {"course", "dam-break", "two-drops", "tank", "rayleigh-taylor"})
+        CHECK(std::find(names.begin(), names.end(), expected) != names.end());
+
+    for (const std::string& name : names) {
+        INFO("preset " << name);
+        const SceneDef scene = preset_scene(name);
+        CHECK(scene.name == name);
+        const Simulation sim = make_simulation(scene);
+        const std::size_t n = static_cast<std::size_t>(scene.particle_count());
+        REQUIRE(sim.state.positions.size() == n);
+        REQUIRE(sim.state.velocities.size() == n);
+        REQUIRE(sim.stepper.target_areas.size() == n);
+        CHECK(sim.state.weights.empty());
+        for (const Vec2 v : sim.state.velocities) CHECK(v == Vec2{});
+        for (const Vec2 p : sim.state.positions) CHECK(scene.box.contains(p));
+        double total = 0.0;
+        for (const double a : sim.stepper.target_areas) total += a;
+        CHECK_THAT(total, WithinRel(scene.fluid_volume(), 1e-12));
+        if (scene.fluids.size() == 1) {
+            CHECK(sim.state.fluid.empty());
+            REQUIRE(sim.stepper.densities.size() == 1);
+            CHECK(sim.stepper.densities[0] == scene.fluids[0].density);
+        } else {
+            REQUIRE(sim.state.fluid.size() == n);
+            REQUIRE(sim.stepper.densities.size() == scene.fluids.size());
+            std::size_t i = 0;
+            for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
+                CHECK(sim.stepper.densities[f] == scene.fluids[f].density);
+                const double lambda = scene.fluids[f].area() / scene.fluids[f].particles;
+                for (int k = 0; k < scene.fluids[f].particles; ++k, ++i) {
+                    CHECK(sim.state.fluid[i] == static_cast<int>(f));
+                    CHECK(sim.stepper.target_areas[i] == lambda);
+                }
+            }
+        }
+        CHECK(sim.stepper.box == scene.box);
+        CHECK(sim.stepper.ot.box == scene.box);
+        CHECK(sim.stepper.dt == scene.dt);
+        CHECK(sim.stepper.epsilon == scene.epsilon);
+        CHECK(sim.stepper.gravity == scene.gravity);
+        CHECK(sim.stepper.restitution == scene.restitution);
+        CHECK(sim.stepper.ot.free_surface == scene.free_surface());
+        CHECK(sim.stepper.ot.method == scene.solver);
+        CHECK(sim.stepper.ot.backend == scene.diagram);
+        CHECK(sim.stepper.ot.tolerance == scene.tolerance);
+        CHECK(sim.stepper.ot.max_evaluations == scene.max_evaluations);
+        // Stable symplectic Euler needs ω dt < 2; the presets keep it below 0.3.
+        for (const FluidDef& fluid : scene.fluids)
+            CHECK(scene.dt / (scene.epsilon * std::sqrt(fluid.density)) < 0.3);
+    }
+}
+
+TEST_CASE("presets: documented softness and air", "[scene]") {
+    CHECK_THAT(softness(preset_scene("drop"), 0), WithinAbs(0.101, 0.001));
+    CHECK_THAT(softness(preset_scene("course"), 0), WithinAbs(3.73, 0.01));
+    CHECK_THAT(softness(preset_scene("dam-break"), 0), WithinAbs(0.099, 0.001));
+    CHECK_THAT(softness(preset_scene("two-drops"), 1), WithinAbs(0.103, 0.001));
+    CHECK_THAT(softness(preset_scene("tank"), 0), WithinAbs(0.1003, 0.0001));
+    const SceneDef rt = preset_scene("rayleigh-taylor");
+    CHECK_THAT(softness(rt, 0), WithinAbs(0.107, 0.001));
+    CHECK_THAT(softness(rt, 1), WithinAbs(0.0355, 0.0005));
+    CHECK_FALSE(rt.free_surface());
+    CHECK_FALSE(make_simulation(rt).stepper.ot.free_surface);
+    CHECK(preset_scene("drop").free_surface());
+    CHECK_THROWS_WITH(softness(rt, 2), Contains("out of range"));
+    CHECK_THROWS_WITH(preset_text("nope"), Contains("unknown preset \"nope\"") && Contains("drop, "));
+}
+
+TEST_CASE("to_toml: shortest numbers, and parse_scene reads every preset back equal", "[scene]") {
+    for (const std::string& name : preset_names()) {
+        INFO("preset " << name);
+        const SceneDef scene = preset_scene(name);
+        check_same(parse_scene(to_toml(scene), "round-trip.toml"), scene);
+    }
+
+    SceneDef awkward = preset_scene("two-drops");
+    awkward.name = "quote \" backslash \\ newline \n tab \t é";
+    awkward.dt = 0.004;
+    awkward.epsilon = 1e-6;
+    awkward.gravity = {0.1 + 0.2, -9.81};
+    awkward.tolerance = 1e-6;
+    awkward.restitution = 1.0;
+    awkward.seed = 9223372036854775807ULL;
+    awkward.perturbation_amplitude = -0.0;
+    awkward.solver = OtMethod::lbfgs;
+    awkward.diagram = DiagramBackend::clipper;
+    awkward.output.gif = false;
+    awkward.fluids[1].region[0] = Shape{Shape::Kind::rectangle, {}, 0.0, Box{{0.5, 0.1}, {0.9, 0.3}}};
+    const std::string text = to_toml(awkward);
+    CHECK_THAT(text, Contains("dt = 0.004\n"));
+    CHECK_THAT(text, Contains("epsilon = 1e-06\n"));
+    CHECK_THAT(text, Contains("restitution = 1.0\n"));
+    CHECK_THAT(text, Contains("gravity = [0.30000000000000004, -9.81]\n"));
+    CHECK_THAT(text, Contains("perturbation_amplitude = -0.0\n"));
+    check_same(parse_scene(text, "awkward.toml"), awkward);
+}
+
+TEST_CASE("parse errors name the file, line and key", "[scene]") {
+    CHECK_THAT(error_of("name = \n"), Contains("bad.toml:1:"));
+    CHECK_THAT(error_of("[box]\nmin = [0.0, 0.0\n"), Contains("bad.toml:2:"));
+    CHECK_THAT(error_of(scene_text("dtt = 0.1")), Contains("bad.toml:7: unknown key simulation.dtt"));
+    CHECK_THAT(error_of("colour = 1\n" + scene_text()), Contains("bad.toml:1: unknown key colour"));
+    CHECK_THAT(error_of(scene_text("", "viscosity = 2")), Contains("unknown key fluid.0.viscosity"));
+    CHECK_THAT(error_of(scene_text() + "[output]\nframe = 3\n"), Contains("unknown key output.frame"));
+    CHECK_THAT(error_of(scene_text("dt = \"fast\"")),
+               Contains("bad.toml:7: simulation.dt = \"fast\": expected a number, got a string"));
+    CHECK_THAT(error_of(scene_text("steps = 2.5")), Contains("bad.toml:7: simulation.steps = 2.5: expected an integer"));
+    CHECK_THAT(error_of(scene_text("gravity = [1.0]")), Contains("simulation.gravity"));
+    CHECK_THAT(error_of("[simulation]\nepsilon = nan\n" + scene_text().substr(scene_text().find("[[fluid]]"))),
+               Contains("bad.toml:2: simulation.epsilon = nan: must be finite"));
+    CHECK_THAT(error_of(scene_text("dt = nan")), Contains("bad.toml:7: simulation.dt = nan: must be finite"));
+    CHECK_THAT(error_of(scene_text("gravity = [0.0, -inf]")), Contains("bad.toml:7: simulation.gravity"));
+    CHECK_THAT(error_of(scene_text("dt = -1")), Contains("bad.toml:7: simulation.dt = -1.0: must be positive"));
+    CHECK_THAT(error_of(scene_text("dt = 0.0")), Contains("bad.toml:7: simulation.dt = 0.0: must be positive"));
+    CHECK_THAT(error_of("[simulation]\nepsilon = 0.0\n" + scene_text().substr(scene_text().find("[[fluid]]"))),
+               Contains("bad.toml:2: simulation.epsilon = 0.0: must be positive"));
+    CHECK_THAT(error_of(scene_text("steps = -1")), Contains("simulation.steps = -1: must be at least 0"));
+    CHECK_THAT(error_of(scene_text("restitution = 1.5")), Contains("simulation.restitution = 1.5: must lie in [0, 1]"));
+    CHECK_THAT(error_of(scene_text("seed = -3")), Contains("simulation.seed = -3: out of range"));
+    CHECK_THAT(error_of(scene_text() + "[solver]\ntolerance = 0\n"), Contains("solver.tolerance = 0.0: must be positive"));
+    CHECK_THAT(error_of(scene_text() + "[solver]\nmethod = \"simplex\"\n"), Contains("solver.method = \"simplex\""));
+    CHECK_THAT(error_of(scene_text() + "[output]\nframe_every = 0\n"), Contains("output.frame_every = 0"));
+    CHECK_THAT(error_of(scene_text() + "[output]\nimage_size = 8\n"), Contains("output.image_size = 8"));
+    CHECK_THAT(error_of(scene_text() + "[output]\nimage_size = 10000\n"), Contains("must be at most 8192"));
+    CHECK_THAT(error_of(scene_text() + "[output]\ngif = 1\n"), Contains("output.gif = 1: expected true or false"));
+    std::string no_particles = scene_text();
+    no_particles.replace(no_particles.find("particles = 50"), 14, "particles = 0");
+    CHECK_THAT(error_of(no_particles), Contains("bad.toml:9: fluid.0.particles = 0: must be at least 1"));
+    CHECK_THAT(error_of(scene_text("", "density = -2")), Contains("fluid.0.density = -2.0: must be positive"));
+    CHECK_THAT(error_of(scene_text("", "layout = \"grid\"")), Contains("fluid.0.layout = \"grid\""));
+    CHECK_THAT(error_of("[box]\nmin = [1.0, 0.0]\nmax = [0.0, 1.0]\n" +
+                        scene_text().substr(scene_text().find("[[fluid]]"))),
+               Contains("bad.toml:1: box = [1.0, 0.0]–[0.0, 1.0]: empty or inverted box"));
+    CHECK_THAT(error_of("name = \"x\"\n"), Contains("bad.toml: no [[fluid]]"));
+    CHECK_THAT(error_of("[[fluid]]\nparticles = 3\n"), Contains("bad.toml:1: fluid.0: missing key region"));
+    CHECK_THAT(error_of("[[fluid]]\nregion = [{ shape = \"disk\", radius = 0.1 }]\n"),
+               Contains("bad.toml:2: fluid.0.region.0: missing key centre"));
+    CHECK_THAT(error_of("[[fluid]]\nregion = [{ shape = \"disk\", centre = [0.5, 0.5], radius = 0.0 }]\n"),
+               Contains("bad.toml:2: fluid.0.region.0.radius = 0.0: must be positive"));
+    CHECK_THAT(error_of("[[fluid]]\nregion = [{ shape = \"disk\", centre = [0.5, 0.5], min = [0.0, 0.0] }]\n"),
+               Contains("unknown key fluid.0.region.0.min"));
+    CHECK_THAT(error_of("[[fluid]]\nregion = [{ shape = \"star\" }]\n"), Contains("fluid.0.region.0.shape = \"star\""));
+}
+
+TEST_CASE("regions: outside the box and overlaps are errors naming fluid and shape, touching is fine", "[scene]") {
+    const std::string disk_a = "{ shape = \"disk\", centre = [0.3, 0.5], radius = 0.2 }";
+    CHECK_THAT(error_of("[[fluid]]\nname = \"water\"\n\nregion = [{ shape = \"disk\", centre = [0.5, 0.9], "
+                        "radius = 0.15 }]\n"),
+               Contains("bad.toml:4: fluid.0.region.0: the disk (centre [0.5, 0.9], radius 0.15) of fluid \"water\" "
+                        "is not inside the box"));
+    CHECK_THAT(error_of("[[fluid]]\nregion = [{ shape = \"rectangle\", min = [0.5, -0.1], max = [0.6, 0.2] }]\n"),
+               Contains("fluid.0.region.0: the rectangle [0.5, -0.1]–[0.6, 0.2]"));
+    // disk–disk, rectangle–rectangle, disk–rectangle, and two shapes of one fluid.
+    const std::string disk_disk = error_of(two_fluids(disk_a, "{ shape = \"disk\", centre = [0.69, 0.5], radius = 0.2 }"));
+    CHECK_THAT(disk_disk, Contains("bad.toml:8: fluid.1.region.0: the disk") && Contains("of fluid \"oil\" overlaps") &&
+                              Contains("of fluid \"water\" (fluid.0.region.0)"));
+    CHECK_THAT(error_of(two_fluids("{ shape = \"rectangle\", min = [0.0, 0.0], max = [0.5, 0.5] }",
+                                   "{ shape = \"rectangle\", min = [0.4, 0.4], max = [0.6, 0.6] }")),
+               Contains("overlaps"));
+    CHECK_THAT(error_of(two_fluids("{ shape = \"rectangle\", min = [0.0, 0.0], max = [0.5, 0.5] }",
+                                   "{ shape = \"disk\", centre = [0.64, 0.64], radius = 0.2 }")),
+               Contains("overlaps"));
+    CHECK_THAT(error_of("[[fluid]]\nparticles = 20\nregion = [" + disk_a +
+                        ", { shape = \"disk\", centre = [0.6, 0.5], radius = 0.2 }]\n"),
+               Contains("fluid.0.region.1") && Contains("overlaps") && Contains("(fluid.0.region.0)"));
+    // Touching: disks at distance r1 + r2, a disk tangent to a rectangle's side and near its corner.
+    CHECK_NOTHROW(parse_scene(two_fluids(disk_a, "{ shape = \"disk\", centre = [0.7, 0.5], radius = 0.2 }"), "ok"));
+    CHECK_NOTHROW(parse_scene(two_fluids("{ shape = \"rectangle\", min = [0.0, 0.0], max = [0.5, 0.5] }",
+                                         "{ shape = \"disk\", centre = [0.7, 0.3], radius = 0.2 }"),
+                              "ok"));
+    CHECK_NOTHROW(parse_scene(two_fluids("{ shape = \"rectangle\", min = [0.0, 0.0], max = [0.5, 0.5] }",
+                                         "{ shape = \"disk\", centre = [0.65, 0.7], radius = 0.25 }"),
+                              "ok"));
+    CHECK_NOTHROW(parse_scene(two_fluids("{ shape = \"rectangle\", min = [0.0, 0.0], max = [0.5, 0.5] }",
+                                         "{ shape = \"rectangle\", min = [0.5, 0.0], max = [1.0, 0.5] }"),
+                              "ok"));
+}
+
+TEST_CASE("regions may also be written as [[fluid.region]] tables", "[scene]") {
+    const SceneDef scene = parse_scene("[[fluid]]\nname = \"a\"\n[[fluid.region]]\nshape = \"disk\"\n"
+                                       "centre = [0.25, 0.25]\nradius = 0.1\n[[fluid.region]]\nshape = \"rectangle\"\n"
+                                       "min = [0.5, 0.5]\nmax = [0.9, 0.6]\n[[fluid]]\nname = \"b\"\n"
+                                       "region = [{ shape = \"disk\", centre = [0.7, 0.2], radius = 0.1 }]\n",
+                                       "tables.toml");
+    REQUIRE(scene.fluids.size() == 2);
+    REQUIRE(scene.fluids[0].region.size() == 2);
+    CHECK(scene.fluids[0].region[1].kind == Shape::Kind::rectangle);
+    CHECK(scene.fluids[0].region[1].rectangle == Box{{0.5, 0.5}, {0.9, 0.6}});
+    CHECK(scene.fluids[1].region[0].centre == Vec2{0.7, 0.2});
+    CHECK_THAT(error_of("[[fluid]]\n[[fluid.region]]\nshape = \"disk\"\ncentre = [0.5, 0.5]\nradius = 0.1\nmin = 1\n"),
+               Contains("bad.toml:6: unknown key fluid.0.region.0.min"));
+}
+
+TEST_CASE("fluid volume: filling the box means no air", "[scene]") {
+    const SceneDef full = parse_scene(
+        "[[fluid]]\nparticles = 30\nregion = [{ shape = \"rectangle\", min = [0.0, 0.0], max = [1.0, 0.3] },"
+        " { shape = \"rectangle\", min = [0.0, 0.3], max = [1.0, 1.0] }]\n",
+        "full.toml");
+    CHECK_FALSE(full.free_surface());
+    const Simulation sim = make_simulation(full);
+    CHECK_FALSE(sim.stepper.ot.free_surface);
+    CHECK(sim.state.positions.size() == 30);
+    CHECK(parse_scene(scene_text(), "air.toml").free_surface());
+}
+
+TEST_CASE("overrides: dotted keys set values and are validated", "[scene]") {
+    const std::vector<std::string> overrides{"simulation.dt=0.001", "fluid.0.density = 2", "solver.method=lbfgs",
+                                             "initial.relax_iterations=3", "box.max=[2.0, 1.0]",
+                                             "fluid.0.region.0.radius=0.1", "name=\"renamed\""};
+    const SceneDef scene = preset_scene("drop", overrides);
+    CHECK(scene.dt == 0.001);
+    CHECK(scene.fluids[0].density == 2.0);
+    CHECK(scene.solver == OtMethod::lbfgs);
+    CHECK(scene.relax_iterations == 3);
+    CHECK(scene.box.max == Vec2{2.0, 1.0});
+    CHECK(scene.fluids[0].region[0].radius == 0.1);
+    CHECK(scene.name == "renamed");
+    CHECK(scene.epsilon == preset_scene("drop").epsilon);
+
+    const auto error = [](std::string o) {
+        try {
+            preset_scene("drop", std::vector<std::string>{o});
+        } catch (const Error& e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    CHECK_THAT(error("simulation.dt=-1"), Contains("--set simulation.dt=-1: simulation.dt = -1.0: must be positive"));
+    CHECK_THAT(error("simulation.dtt=1"), Contains("--set simulation.dtt=1: unknown key simulation.dtt"));
+    CHECK_THAT(error("simulatio.dt=1"), Contains("--set simulatio.dt=1: unknown key simulatio"));
+    CHECK_THAT(error("simulation.dt=\"x\""), Contains("expected a number"));
+    CHECK_THAT(error("simulation.dt=1e"), Contains("--set simulation.dt=1e: simulation.dt = \"1e\": expected a number"));
+    CHECK_THAT(error("simulation.dt=[1,"), Contains("--set simulation.dt=[1,: [1, is not a TOML value"));
+    CHECK_THAT(error("simulation.dt"), Contains("expected dotted.key=value"));
+    CHECK_THAT(error("fluid.3.density=1"), Contains("fluid has 1 entries, 3 is not the index of one"));
+    CHECK_THAT(error("name.x=1"), Contains("name is a string, not a table"));
+    CHECK_THAT(error("fluid.0.region.0.radius=0.9"), Contains("--set fluid.0.region.0.radius=0.9: fluid.0.region.0"));
+}
+
+TEST_CASE("load_scene reads a file; validate_scene checks scenes built in code", "[scene]") {
+    const std::filesystem::path file = std::filesystem::path(OTFLUID_SOURCE_DIR) / "scenes" / "drop.toml";
+    check_same(load_scene(file), preset_scene("drop"));
+    CHECK_THROWS_WITH(load_scene("/nonexistent/scene.toml"), Contains("cannot open scene file /nonexistent/scene.toml"));
+    const std::vector<std::string> set{"simulation.steps=7"};
+    CHECK(load_scene(file, set).steps == 7);
+
+    SceneDef scene = preset_scene("drop");
+    scene.dt = -1.0;
+    CHECK_THROWS_WITH(validate_scene(scene), Contains("scene drop: simulation.dt = -1.0: must be positive"));
+    CHECK_THROWS_WITH(make_simulation(scene), Contains("simulation.dt"));
+    scene = preset_scene("drop");
+    scene.fluids.clear();
+    CHECK_THROWS_WITH(make_simulation(scene), Contains("at least one [[fluid]]"));
+}
+
+TEST_CASE("layouts are deterministic from the seed", "[scene]") {
+    const SceneDef scene = preset_scene("two-drops");
+    const Simulation a = make_simulation(scene);
+    const Simulation b = make_simulation(scene);
+    CHECK(a.state.positions == b.state.positions);  // bit for bit
+    const std::vector<std::string> seed{"simulation.seed=2"};
+    const Simulation c = make_simulation(preset_scene("two-drops", seed));
+    REQUIRE(c.state.positions.size() == a.state.positions.size());
+    std::size_t same = 0;
+    for (std::size_t i = 0; i < a.state.positions.size(); ++i) same += a.state.positions[i] == c.state.positions[i];
+    CHECK(same == 0);
+}
+
+TEST_CASE("relaxed layout: points inside their shapes and evenly spread", "[scene]") {
+    for (const char* name : {"drop", "dam-break", "two-drops"}) {
+        INFO("preset " << name);
+        const SceneDef scene = preset_scene(name);
+        const Simulation sim = make_simulation(scene);
+        std::size_t i = 0;
+        for (const FluidDef& fluid : scene.fluids) {
+            const double h = std::sqrt(fluid.area() / fluid.particles);
+            const std::size_t first = i;
+            for (int k = 0; k < fluid.particles; ++k, ++i) {
+                bool inside = false;
+                for (const Shape& shape : fluid.region) inside = inside || shape.contains(sim.state.positions[i]);
+                CHECK(inside);
+            }
+            // Lloyd iterations leave no two points much closer than a cell size (random points would).
+            double closest = 1e300;
+            for (std::size_t p = first; p < i; ++p)
+                for (std::size_t q = first; q < p; ++q)
+                    closest = std::min(closest, norm(sim.state.positions[p] - sim.state.positions[q]));
+            CHECK(closest > 0.3 * h);
+        }
+    }
+    // Several shapes of one fluid share its particles by area (largest remainder).
+    const SceneDef split = parse_scene(
+        "[[fluid]]\nparticles = 10\nregion = [{ shape = \"rectangle\", min = [0.0, 0.0], max = [0.5, 0.25] },"
+        " { shape = \"rectangle\", min = [0.5, 0.0], max = [1.0, 0.5] }]\n",
+        "split.toml");
+    const Simulation sim = make_simulation(split);
+    int in_first = 0;
+    for (const Vec2 p : sim.state.positions) in_first += split.fluids[0].region[0].contains(p) && p.x < 0.5;
+    CHECK(in_first == 3);  // quotas 3.33 and 6.67: the larger remainder gets the tenth particle
+}
+
+TEST_CASE("perturbation: y += a cos(2πk x/W) sin(πy/H), inside the box", "[scene]") {
+    const SceneDef flat = preset_scene("rayleigh-taylor", std::vector<std::string>{"initial.perturbation_amplitude=0.0"});
+    const SceneDef wavy = preset_scene("rayleigh-taylor");
+    const Simulation a = make_simulation(flat);
+    const Simulation b = make_simulation(wavy);
+    REQUIRE(a.state.positions.size() == b.state.positions.size());
+    for (std::size_t i = 0; i < a.state.positions.size(); ++i) {
+        const Vec2 p = a.state.positions[i];
+        const double expected = p.y + 0.02 * std::cos(2.0 * std::numbers::pi * p.x) * std::sin(std::numbers::pi * p.y);
+        CHECK(b.state.positions[i].x == p.x);
+        CHECK_THAT(b.state.positions[i].y, WithinAbs(expected, 1e-15));
+    }
+}
+
+TEST_CASE("hydrostatic layout: the tank is a lattice at rest", "[scene]") {
+    const SceneDef scene = preset_scene("tank");
+    const Simulation sim = make_simulation(scene);
+    REQUIRE(sim.state.positions.size() == 1000);
+    const double h = 0.02;
+    const double s = scene.epsilon * scene.epsilon * scene.fluids[0].density * 9.81;
+    // Rows below the top: y_k = h/2 − s + k h (eq. (H3)); columns at (j + 1/2) h.
+    CHECK_THAT(sim.state.positions[0].x, WithinAbs(0.5 * h, 1e-15));
+    CHECK_THAT(sim.state.positions[0].y, WithinAbs(0.5 * h - s, 1e-15));
+    CHECK_THAT(sim.state.positions[50 * 18 + 7].y, WithinAbs(0.5 * h - s + 18 * h, 1e-14));
+
+    // A real check of the derivation: the OT solution at these positions has every centroid s above its site.
+    OtDef def = sim.stepper.ot;
+    def.tolerance = 1e-11;
+    const OtResult ot = solve_ot(sim.state.positions, sim.stepper.target_areas, def);
+    REQUIRE(ot.converged());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < sim.state.positions.size(); ++i) {
+        const Vec2 offset = ot.diagram.cells[i].centroid - sim.state.positions[i];
+        worst = std::max(worst, norm(offset - Vec2{0.0, s}));
+    }
+    CHECK(worst < 1e-6 * h);
+
+    // The square lattice is an equilibrium but an unstable one (docs/scenes.md, "hydrostatic layout"):
+    // noise grows e-fold every ~7 steps and saturates near KE = 1e-3 PE after ~230 steps. Solving to
+    // 1e-10 leaves only round-off to grow, so the 200 steps stay at KE ~ 4e-6 PE whatever the solver.
+    StepperDef tight = sim.stepper;
+    tight.ot.tolerance = 1e-10;
+    Stepper stepper(tight, sim.state);
+    for (int k = 0; k < 200; ++k) REQUIRE(stepper.step().ok());
+    const Energies e = stepper.energies();
+    CHECK(e.kinetic < 1e-3 * e.potential);
+}
+
+TEST_CASE("hydrostatic layout: wrong lattices are errors that say what to change", "[scene]") {
+    const std::vector<std::string> odd{"fluid.0.particles=1001"};
+    CHECK_THROWS_WITH(preset_scene("tank", odd),
+                      Contains("--set fluid.0.particles=1001: fluid.0.particles: 1001 is not a lattice of 50 columns") &&
+                          Contains("try 1000"));
+    const std::vector<std::string> not_square{"fluid.0.particles=1092"};
+    CHECK_THROWS_WITH(preset_scene("tank", not_square), Contains("is not 21 rows of square cells"));
+    const std::vector<std::string> floating{"fluid.0.region.0.min=[0.0, 0.1]"};
+    CHECK_THROWS_WITH(preset_scene("tank", floating), Contains("rests on its floor"));
+    const std::vector<std::string> soft{"simulation.epsilon=0.05"};
+    CHECK_THROWS_WITH(preset_scene("tank", soft), Contains("too soft") && Contains("smaller than 0.0319"));
+    // Below S = 1/12 the top row's disks leave the bottom corners of their cells to the air (eq. (H4)).
+    const std::vector<std::string> stiff{"simulation.epsilon=0.0129"};
+    CHECK_THROWS_WITH(preset_scene("tank", stiff), Contains("too stiff") && Contains("at least 0.01303"));
+    const std::vector<std::string> just_soft_enough{"simulation.epsilon=0.01304"};
+    CHECK(make_simulation(preset_scene("tank", just_soft_enough)).state.positions.size() == 1000);
+    const std::vector<std::string> one_row{"fluid.0.particles=50", "fluid.0.region.0.max=[1.0, 0.02]"};
+    const Simulation single = make_simulation(preset_scene("tank", one_row));
+    CHECK(single.state.positions.size() == 50);
+}
