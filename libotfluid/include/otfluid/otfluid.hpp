@@ -12,3 +12,5 @@
 #include "otfluid/csv.hpp"
 #include "otfluid/atomic_file.hpp"
 #include "otfluid/render.hpp"
+#include "otfluid/state_io.hpp"
+#include "otfluid/threads.hpp"

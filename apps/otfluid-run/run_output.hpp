@@ -1,0 +1,104 @@
+// What a run writes besides pictures and dumps: metrics.csv (one line per step, flushed as it goes),
+// summary.json (once, at the end) and the progress report on stderr. Formats: docs/cli.md.
+#pragma once
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "otfluid/geometry.hpp"
+#include "otfluid/stepper.hpp"
+
+namespace otfluid_run {
+
+// Row k: the state at the start of step k and the solve at it; the timings of step k (integrate and walls
+// are 0 on the last row, which has no step after it).
+struct MetricsRow {
+    long step = 0;
+    double time = 0.0;
+    std::string_view solver;          // "newton" / "lbfgs"
+    int diagram_evaluations = 0;
+    double max_relative_area_error = 0.0;
+    double fluid_volume = 0.0;        // Σ cell areas
+    otfluid::Energies energies;
+    otfluid::Vec2 centre_of_mass;     // weighted by the masses ρ_i λ_i
+    otfluid::StepProfile profile;     // solve_ms, integrate_ms, walls_ms
+    double output_ms = 0.0;           // frame and dump of this step
+
+    bool finite() const;              // only finite rows are written
+};
+
+// metrics.csv: the header when opened, then one complete, flushed line per append. Throws otfluid::Error.
+class MetricsFile {
+public:
+    explicit MetricsFile(const std::filesystem::path& file);
+    void append(const MetricsRow& row);
+    static std::string header();
+
+private:
+    std::filesystem::path file_;
+    std::ofstream out_;
+};
+
+// Mass-weighted centre of the particles (masses ρ_i λ_i).
+otfluid::Vec2 centre_of_mass(const otfluid::Stepper& stepper);
+
+struct PhaseTotals {
+    double solve_ms = 0.0;
+    double integrate_ms = 0.0;
+    double walls_ms = 0.0;
+    double output_ms = 0.0;
+};
+
+// summary.json. Paths are relative to the output folder; empty optional: not written.
+struct RunSummary {
+    std::string scene;
+    long particles = 0;
+    long steps_requested = 0;
+    long steps_completed = 0;         // steps advanced: the last state is the one at step steps_completed
+    bool ok = true;
+    std::string failure;              // empty when ok
+    int exit_code = 0;
+    int threads = 1;
+    PhaseTotals totals;
+    double wall_seconds = 0.0;
+    long solver_evaluations = 0;      // diagrams built over the run
+    double max_relative_area_error = 0.0;   // over the rows written
+    std::string folder;               // the output folder as given
+    std::optional<std::string> frames;      // "frames" with the number of PNGs
+    int frame_count = 0;
+    std::optional<std::string> gif;
+    int gif_frames = 0;
+    std::string metrics = "metrics.csv";
+    long metrics_rows = 0;
+    std::string scene_file = "scene.toml";
+    std::vector<std::string> dumps;   // in the order written
+    std::optional<std::string> final_state;
+};
+std::string summary_json(const RunSummary& summary);
+
+// The progress report on stderr: a redrawn bar when stderr is a terminal, a plain line every ~10% of the
+// steps otherwise, nothing with quiet.
+class Progress {
+public:
+    Progress(long steps, bool quiet);
+    // After the state at `step` was processed.
+    void update(long step, double time, int evaluations, double max_relative_area_error);
+    void finish();   // ends the bar's line
+
+private:
+    using Clock = std::chrono::steady_clock;
+    long steps_ = 0;
+    bool quiet_ = false;
+    bool terminal_ = false;
+    bool drawn_ = false;
+    int next_tenth_ = 1;
+    Clock::time_point start_;
+    Clock::time_point last_draw_;
+};
+
+}  // namespace otfluid_run

@@ -1,0 +1,240 @@
+// `otfluid-run solve`: one semi-discrete OT solve (solve_ot) from a CSV file of sites to a CSV file of
+// weights, areas and centroids. Every input is checked before the solve; bad input writes nothing.
+#include <unistd.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "commands.hpp"
+#include "otfluid/atomic_file.hpp"
+#include "otfluid/csv.hpp"
+#include "otfluid/error.hpp"
+#include "otfluid/ot_solver.hpp"
+
+namespace otfluid_run {
+
+namespace {
+
+namespace fs = std::filesystem;
+using otfluid::Error;
+using otfluid::format_double;
+using otfluid::Vec2;
+
+// Relative tolerance on Σ target areas against the box area (no air) or the fluid volume (air): the one
+// solve_ot applies without air.
+constexpr double area_sum_tolerance = 1e-9;
+
+std::string line_of(const otfluid::CsvTable& table, std::size_t row) {
+    return table.source.string() + ":" + std::to_string(table.line_numbers[row]);
+}
+
+otfluid::Box parse_box(const std::string& text) {
+    std::vector<double> values;
+    std::size_t begin = 0;
+    while (begin <= text.size()) {
+        const std::size_t comma = std::min(text.find(',', begin), text.size());
+        const std::string_view cell = std::string_view(text).substr(begin, comma - begin);
+        double value = 0.0;
+        const auto [end, error] = std::from_chars(cell.data(), cell.data() + cell.size(), value);
+        if (cell.empty() || error != std::errc{} || end != cell.data() + cell.size() || !std::isfinite(value))
+            throw Error("--box " + text + ": \"" + std::string(cell) + "\" is not a finite number (expected X0,Y0,X1,Y1)");
+        values.push_back(value);
+        begin = comma + 1;
+    }
+    if (values.size() != 4) throw Error("--box " + text + ": expected four numbers X0,Y0,X1,Y1");
+    const otfluid::Box box{{values[0], values[1]}, {values[2], values[3]}};
+    if (!(box.width() > 0.0) || !(box.height() > 0.0))
+        throw Error("--box " + text + ": empty or inverted box (X1 must exceed X0 and Y1 exceed Y0)");
+    return box;
+}
+
+struct SolveInput {
+    otfluid::OtDef def;
+    std::vector<Vec2> sites;
+    std::vector<double> targets;
+    std::vector<double> weights;   // empty: cold start
+};
+
+// Reads and checks everything; throws otfluid::Error naming the flag or the file, line and value.
+SolveInput read_input(const SolveOptions& options) {
+    SolveInput in;
+    in.def.box = parse_box(options.box);
+    in.def.method = otfluid::parse_ot_method(options.solver);
+    in.def.backend = otfluid::parse_diagram_backend(options.diagram);
+    if (!(options.tolerance > 0.0) || !std::isfinite(options.tolerance))
+        throw Error("--tolerance " + number_text(options.tolerance) + ": must be a positive number");
+    in.def.tolerance = options.tolerance;
+    if (options.max_evaluations < 1)
+        throw Error("--max-evaluations " + std::to_string(options.max_evaluations) + ": must be at least 1");
+    in.def.max_evaluations = options.max_evaluations;
+    const double box_area = in.def.box.area();
+    in.def.free_surface = options.fluid_volume.has_value();
+    if (options.fluid_volume &&
+        !(std::isfinite(*options.fluid_volume) && *options.fluid_volume > 0.0 && *options.fluid_volume < box_area))
+        throw Error("--fluid-volume " + number_text(*options.fluid_volume) +
+                    ": must be positive and below the box area " + format_double(box_area));
+
+    const otfluid::CsvTable sites = otfluid::read_csv(options.sites);
+    for (const char* column : {"x", "y"})
+        if (sites.column_index(column) < 0)
+            throw Error(options.sites + ": no column \"" + column + "\" (the header needs x,y and optionally weight)");
+    if (sites.rows.empty()) throw Error(options.sites + ": no sites");
+    const int x = sites.column_index("x");
+    const int y = sites.column_index("y");
+    const int w = sites.column_index("weight");
+    for (std::size_t r = 0; r < sites.rows.size(); ++r) {
+        const Vec2 p{sites.rows[r][x], sites.rows[r][y]};
+        if (!in.def.box.contains(p))
+            throw Error(line_of(sites, r) + ": site (" + format_double(p.x) + ", " + format_double(p.y) +
+                        ") is outside the box " + options.box);
+        in.sites.push_back(p);
+        if (w >= 0) in.weights.push_back(sites.rows[r][w]);
+    }
+    // Two sites at one point cannot get two cells.
+    std::vector<std::size_t> order(in.sites.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    const auto key = [&](std::size_t i) { return std::pair{in.sites[i].x, in.sites[i].y}; };
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+    for (std::size_t k = 1; k < order.size(); ++k)
+        if (in.sites[order[k]] == in.sites[order[k - 1]]) {
+            const std::size_t first = std::min(order[k], order[k - 1]);
+            const std::size_t second = std::max(order[k], order[k - 1]);
+            throw Error(line_of(sites, second) + ": site (" + format_double(in.sites[second].x) + ", " +
+                        format_double(in.sites[second].y) + ") repeats the site of line " +
+                        std::to_string(sites.line_numbers[first]));
+        }
+
+    const std::size_t n = in.sites.size();
+    const double total = options.fluid_volume.value_or(box_area);
+    if (options.targets.empty()) {
+        in.targets.assign(n, total / static_cast<double>(n));
+        return in;
+    }
+    const otfluid::CsvTable targets = otfluid::read_csv(options.targets);
+    const int t = targets.column_index("target_area");
+    if (t < 0) throw Error(options.targets + ": no column \"target_area\"");
+    if (targets.rows.size() != n)
+        throw Error(options.targets + ": " + std::to_string(targets.rows.size()) + " target areas for " +
+                    std::to_string(n) + " sites in " + options.sites + " (one per site, in site order)");
+    double sum = 0.0;
+    for (std::size_t r = 0; r < n; ++r) {
+        const double value = targets.rows[r][t];
+        if (!(value > 0.0))
+            throw Error(line_of(targets, r) + ": target_area " + format_double(value) + " must be positive");
+        in.targets.push_back(value);
+        sum += value;
+    }
+    if (std::abs(sum - total) > area_sum_tolerance * total)
+        throw Error(options.targets + ": the target areas sum to " + format_double(sum) + " but " +
+                    (options.fluid_volume ? "--fluid-volume is " : "the box area is ") + format_double(total) +
+                    " (they must match to 1e-9 relative)");
+    return in;
+}
+
+bool result_is_finite(const otfluid::OtResult& result, std::size_t n) {
+    if (result.weights.size() != n || result.diagram.cells.size() != n) return false;
+    for (std::size_t i = 0; i < n; ++i) {
+        const otfluid::Cell& c = result.diagram.cells[i];
+        if (!std::isfinite(result.weights[i]) || !std::isfinite(c.area) || !std::isfinite(c.centroid.x) ||
+            !std::isfinite(c.centroid.y))
+            return false;
+    }
+    return std::isfinite(result.air_weight);
+}
+
+std::string format_result(const SolveInput& in, const otfluid::OtResult& result) {
+    std::string out;
+    if (in.def.free_surface) out += "# air_weight=" + format_double(result.air_weight) + "\n";
+    out += "x,y,weight,area,centroid_x,centroid_y,target_area\n";
+    for (std::size_t i = 0; i < in.sites.size(); ++i) {
+        const otfluid::Cell& c = result.diagram.cells[i];
+        const double row[] = {in.sites[i].x, in.sites[i].y, result.weights[i], c.area, c.centroid.x, c.centroid.y,
+                              in.targets[i]};
+        for (std::size_t k = 0; k < std::size(row); ++k) {
+            if (k > 0) out += ',';
+            out += format_double(row[k]);
+        }
+        out += '\n';
+    }
+    return out;
+}
+
+std::string describe(const otfluid::OtResult& result) {
+    char text[160];
+    std::snprintf(text, sizeof text, "%d evaluations, max relative area error %.3g, %.3f s", result.evaluations,
+                  result.max_relative_area_error, result.seconds);
+    return text;
+}
+
+}  // namespace
+
+CLI::App* add_solve_command(CLI::App& app, SolveOptions& o) {
+    CLI::App* solve = app.add_subcommand("solve", "One OT solve: the weights that give every site its target area");
+    solve->add_option("--sites", o.sites, "CSV file with header x,y (optional weight column: starting weights)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    solve->add_option("--targets", o.targets, "CSV file with a target_area column, one row per site in site order")
+        ->check(CLI::ExistingFile);
+    solve->add_option_function<double>(
+        "--fluid-volume", [&o](const double& v) { o.fluid_volume = v; },
+        "Free surface: the fluid's total area V (below the box area); default: the fluid fills the box");
+    solve->add_option("--box", o.box, "The box X0,Y0,X1,Y1")->capture_default_str();
+    solve->add_option("--solver", o.solver, "OT method")
+        ->check(CLI::IsMember({"newton", "lbfgs"}))
+        ->capture_default_str();
+    solve->add_option("--diagram", o.diagram, "Power diagram backend")
+        ->check(CLI::IsMember({"cgal", "clipper"}))
+        ->capture_default_str();
+    solve->add_option("--tolerance", o.tolerance, "Max relative area error of every cell (and the air)")
+        ->capture_default_str();
+    solve->add_option("--max-evaluations", o.max_evaluations, "Most power diagrams to build")->capture_default_str();
+    solve->add_option("--out", o.out, "Result CSV: x,y,weight,area,centroid_x,centroid_y,target_area")->required();
+    return solve;
+}
+
+int run_solve(const SolveOptions& options) {
+    const SolveInput in = read_input(options);
+    const fs::path out(options.out);
+    std::error_code error;
+    if (fs::is_directory(out, error)) throw Error("--out " + options.out + " is a folder, not a file");
+    const fs::path folder = out.parent_path();
+    if (!folder.empty() && !fs::is_directory(folder, error))
+        throw Error("--out " + options.out + ": the folder " + folder.string() + " does not exist");
+
+    const bool terminal = ::isatty(STDERR_FILENO) == 1;
+    if (terminal)
+        std::cerr << "solve: " << in.sites.size() << " sites, " << options.solver << " on " << options.diagram
+                  << ", tolerance " << options.tolerance << " ..." << std::flush;
+    const otfluid::OtResult result = otfluid::solve_ot(in.sites, in.targets, in.def, in.weights);
+    if (terminal) std::cerr << "\r\033[K";
+
+    if (!result_is_finite(result, in.sites.size())) {
+        std::cerr << "otfluid-run solve: not converged (" << otfluid::to_string(result.status) << ": " << result.reason
+                  << "); the result has non-finite values, nothing written\n";
+        return exit_failed;
+    }
+    try {
+        otfluid::write_file_atomically(out, format_result(in, result));
+    } catch (const Error& e) {
+        std::cerr << "otfluid-run solve: " << e.what() << "\n";
+        return exit_failed;
+    }
+    if (!result.converged()) {
+        std::cerr << "otfluid-run solve: not converged (" << otfluid::to_string(result.status) << ": " << result.reason
+                  << "), " << describe(result) << "; wrote the best result to " << options.out << "\n";
+        return exit_failed;
+    }
+    if (terminal) std::cerr << "solve: converged, " << describe(result) << "; wrote " << options.out << "\n";
+    return exit_ok;
+}
+
+}  // namespace otfluid_run
