@@ -13,6 +13,7 @@
 #include <fstream>
 #include <iterator>
 #include <memory>
+#include <random>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -26,12 +27,17 @@
 #include "otfluid/scene.hpp"
 #include "otfluid/state_io.hpp"
 #include "otfluid/version.hpp"
-#include "support.hpp"
 
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
 
 namespace {
+
+// A uniform double in [lo, hi) from the top 53 bits of one mt19937_64 draw (whose sequence the standard
+// fixes), so the inputs are the same everywhere.
+double uniform(std::mt19937_64& random, double lo = 0.0, double hi = 1.0) {
+    return lo + (hi - lo) * (static_cast<double>(random() >> 11) * 0x1.0p-53);
+}
 
 fs::path scratch_folder(const std::string& name) {
     const fs::path folder = fs::path(OTFLUID_TEST_TMP) / "cli" / name;
@@ -76,7 +82,9 @@ Outcome run_app(const fs::path& folder, const std::string& arguments) {
 
 // n random sites in the unit box, written as x,y in shortest round-trip form.
 std::vector<otfluid::Vec2> write_sites(const fs::path& file, std::size_t n, std::uint64_t seed) {
-    const std::vector<otfluid::Vec2> sites = otfluid::test::random_sites(n, seed);
+    std::mt19937_64 random(seed);
+    std::vector<otfluid::Vec2> sites(n);
+    for (otfluid::Vec2& p : sites) p = {uniform(random), uniform(random)};
     std::string text = "x,y\n";
     for (const otfluid::Vec2& p : sites) text += otfluid::format_double(p.x) + "," + otfluid::format_double(p.y) + "\n";
     write_text(file, text);
@@ -500,14 +508,14 @@ TEST_CASE("otfluid-run: results do not depend on the thread count", "[cli]") {
 TEST_CASE("state dumps read back bit for bit", "[cli][state_io]") {
     const fs::path folder = scratch_folder("state-io");
     otfluid::StateDump dump;
-    otfluid::test::Random random(11);
+    std::mt19937_64 random(11);
     for (int i = 0; i < 5; ++i) {
-        dump.positions.push_back({random.uniform(), random.uniform()});
-        dump.velocities.push_back({random.uniform(-1, 1), random.uniform(-1, 1)});
+        dump.positions.push_back({uniform(random), uniform(random)});
+        dump.velocities.push_back({uniform(random, -1, 1), uniform(random, -1, 1)});
         dump.fluid.push_back(i % 2);
-        dump.weights.push_back(random.uniform(-1e-3, 1e-3));
-        dump.areas.push_back(random.uniform(0.01, 0.02));
-        dump.centroids.push_back({random.uniform(), random.uniform()});
+        dump.weights.push_back(uniform(random, -1e-3, 1e-3));
+        dump.areas.push_back(uniform(random, 0.01, 0.02));
+        dump.centroids.push_back({uniform(random), uniform(random)});
         dump.target_areas.push_back(0.015);
     }
     dump.air_weight = 0.0;
