@@ -452,7 +452,7 @@ TEST_CASE("intersect_polygon_disk: vertices exactly on the circle", "[geometry]"
 // result loses pieces of the boundary: area 0 instead of 0.059, or the arc closes the long way round
 // (area 0.179 instead of 0.088). Clamping [t0, t1] to [0, 1] when it overlaps (0, 1) with positive length
 // (and letting the winding correction absorb the zero-length arc at the vertex) would fix it.
-TEST_CASE("intersect_polygon_disk: a vertex on the circle up to rounding", "[geometry][!mayfail]") {
+TEST_CASE("intersect_polygon_disk: a vertex on the circle up to rounding", "[geometry]") {
     SECTION("reproducer: vertex 3 is outside by 7e-18 in |v − c|² − r²") {
         const std::vector<Vec2> polygon{{0.31354571447184265, 0.31703530843913008},
                                         {0.3622935467681484, 0.071167991932292729},
@@ -560,7 +560,7 @@ TEST_CASE("intersect_polygon_disk: scale invariance far from the origin", "[geom
 // and the whole disk is returned (area π r², arc 2π r) instead of the half disk; at distance r/2 the area
 // is 24 % off, at r = 1e-6 the arc length is ~6e-6 relative off. Lagrange's identity gives the same
 // discriminant without cancellation: b² − a c = a r² − cross(p, d)².
-TEST_CASE("intersect_polygon_disk: a tiny disk cut by a long edge", "[geometry][!mayfail]") {
+TEST_CASE("intersect_polygon_disk: a tiny disk cut by a long edge", "[geometry]") {
     for (const double r : {1e-9, 1e-7, 1e-6}) {
         for (const double h : {0.0, 0.5}) {
             INFO("radius " << r << ", centre at " << h << " r from the edge x = 0");

@@ -793,3 +793,26 @@ TEST_CASE("keep_boundaries = false changes nothing but the boundaries", "[diagra
         CHECK(bits_of(stripped) == bits_of(without));
     }
 }
+
+TEST_CASE("disks inside the cells of a grid, where clipping leaves near-duplicate corner vertices", "[diagram]") {
+    // Regression: co-circular grid sites make CGAL clip by diagonal neighbours whose bisectors pass
+    // through the cell's corners, leaving edges of length ~1e-17 whose direction is noise. The test
+    // "is the disk's centre inside the polygon" used to read such an edge as "outside" and emptied
+    // the cell (12 of 400 cells at equal weights).
+    const std::size_t k = 20;
+    std::vector<otfluid::Vec2> sites;
+    for (std::size_t a = 0; a < k; ++a)
+        for (std::size_t b = 0; b < k; ++b) sites.push_back({(a + 0.5) / k, (b + 0.5) / k});
+    const double radius = 0.4 / k;  // well inside each 1/k square
+    const std::vector<double> weights(sites.size(), radius * radius);
+    for (const auto backend : {otfluid::DiagramBackend::cgal, otfluid::DiagramBackend::clipper}) {
+        otfluid::DiagramDef def;
+        def.backend = backend;
+        def.air_weight = 0.0;
+        const otfluid::PowerDiagram diagram = otfluid::compute_power_diagram(sites, weights, def);
+        for (std::size_t i = 0; i < sites.size(); ++i) {
+            INFO("backend " << otfluid::to_string(backend) << ", cell " << i);
+            CHECK_THAT(diagram.cells[i].area, Catch::Matchers::WithinRel(3.141592653589793 * radius * radius, 1e-12));
+        }
+    }
+}

@@ -27,37 +27,47 @@ void add_sector(Moments& m, double r, double a, double span) {
     m.second_moment += 0.25 * r * r * r * r * span;
 }
 
+// Whether the origin lies in the convex polygon: every fan triangle (0, p, q) has non-negative area.
+// Only asked when the circle meets no edge, so the origin is either inside or at least r outside; the
+// tolerance keeps near-zero-length edges (clipping leaves them at cell corners), whose direction is
+// rounding noise, from voting "outside".
 bool contains_origin(std::span<const Vec2> relative) {
     const std::size_t n = relative.size();
     for (std::size_t k = 0; k < n; ++k) {
         const Vec2 p = relative[k];
         const Vec2 q = relative[(k + 1) % n];
-        if (cross(q - p, -p) < 0.0) return false;
+        if (cross(p, q) < -1e-12 * norm(p) * norm(q)) return false;
     }
     return true;
 }
 
-// Where the infinite line p + t (q − p) meets the circle |x| = r: t0 ≤ t1, or false when it misses.
-// The roots use the cancellation-free form of the quadratic formula.
-bool line_circle(Vec2 p, Vec2 q, double r, double& t0, double& t1) {
+// Where the infinite line p + t d (d = q − p) meets the circle |x| = r, with p, q relative to the centre.
+// The crossings are computed from the foot of the perpendicular f = (d × p / |d|²) d⊥ and the half
+// chord h = sqrt(r²|d|² − (p × d)²) / |d|² (Lagrange's identity for b² − ac), not from the quadratic
+// formula in t: that loses all precision for a small disk beside a long edge (|p| ≫ r).
+struct LineCircle {
+    bool meets = false;
+    double t0 = 0.0, t1 = 0.0;   // t at the two crossings, t0 ≤ t1
+    Vec2 first, second;          // the crossing points, relative to the centre
+};
+
+LineCircle line_circle(Vec2 p, Vec2 q, double r) {
+    LineCircle out;
     const Vec2 d = q - p;
     const double a = dot(d, d);
-    if (a <= 0.0) return false;
-    const double b = dot(p, d);
-    const double c = dot(p, p) - r * r;
-    const double disc = b * b - a * c;
-    if (disc < 0.0) return false;
-    const double root = std::sqrt(disc);
-    const double qq = b >= 0.0 ? -(b + root) : -(b - root);
-    if (qq == 0.0) {
-        t0 = t1 = 0.0;
-        return true;
-    }
-    const double r1 = qq / a;
-    const double r2 = c / qq;
-    t0 = std::min(r1, r2);
-    t1 = std::max(r1, r2);
-    return true;
+    if (a <= 0.0) return out;
+    const double off_line = cross(d, p);
+    const double disc = a * r * r - off_line * off_line;
+    if (disc < 0.0) return out;
+    const double half = std::sqrt(disc) / a;
+    const double t_foot = -dot(p, d) / a;
+    const Vec2 foot = (off_line / a) * Vec2{-d.y, d.x};
+    out.meets = true;
+    out.t0 = t_foot - half;
+    out.t1 = t_foot + half;
+    out.first = foot - half * d;
+    out.second = foot + half * d;
+    return out;
 }
 
 }  // namespace
@@ -106,7 +116,7 @@ DiskIntersection intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 cent
         return out;
     }
 
-    // Each edge's part inside the disk, [t_in, t_out] along it, and whether it enters / leaves there (G4).
+    // Each edge's part inside the disk, from a to b, and whether it enters / leaves the disk there (G4).
     // Classifying vertices once keeps entries and exits alternating even when a vertex lies on the circle.
     struct Crossing {
         Vec2 point;
@@ -125,25 +135,29 @@ DiskIntersection intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 cent
         const Vec2 q = u[(k + 1) % n];
         const bool p_in = inside[k];
         const bool q_in = inside[(k + 1) % n];
-        double t_in = 0.0, t_out = 1.0;
         bool entry = false, exit = false;
-        double t0 = 0.0, t1 = 1.0;
-        const bool meets = line_circle(p, q, radius, t0, t1);
+        const LineCircle hit = line_circle(p, q, radius);
+        // Each end of the inside part is a vertex (inside the disk) or a crossing point.
+        Vec2 a = p, b = q;
         if (p_in && q_in) {
         } else if (p_in) {
-            t_out = meets ? std::clamp(t1, 0.0, 1.0) : 0.0;
+            // Rounding may miss the circle or put the crossing past an end: p or q is then on the circle.
+            b = !hit.meets || hit.t1 <= 0.0 ? p : hit.t1 >= 1.0 ? q : hit.second;
             exit = true;
         } else if (q_in) {
-            t_in = meets ? std::clamp(t0, 0.0, 1.0) : 1.0;
+            a = !hit.meets || hit.t0 >= 1.0 ? q : hit.t0 <= 0.0 ? p : hit.first;
             entry = true;
         } else {
-            if (!meets || !(t0 > 0.0 && t1 < 1.0 && t0 < t1)) continue;
-            t_in = t0;
-            t_out = t1;
+            // Both ends outside: a chord, unless the line meets the circle beyond the segment. A vertex on
+            // the circle up to rounding can put one root just past 0 or 1: clamp rather than drop the chord.
+            // Both roots past the ends would put the whole segment inside, against both classifications:
+            // only the garbage direction of a near-zero-length edge does that, and it is no chord.
+            if (!hit.meets || !(hit.t0 < 1.0 && hit.t1 > 0.0 && hit.t0 < hit.t1)) continue;
+            if (hit.t0 <= 0.0 && hit.t1 >= 1.0) continue;
+            a = hit.t0 > 0.0 ? hit.first : p;
+            b = hit.t1 < 1.0 ? hit.second : q;
             entry = exit = true;
         }
-        const Vec2 a = p + t_in * (q - p);
-        const Vec2 b = p + t_out * (q - p);
         if (entry) crossings.push_back({a, true, std::atan2(a.y, a.x)});
         if (exit) crossings.push_back({b, false, std::atan2(b.y, b.x)});
         segments.push_back({k, a, b, exit});
@@ -197,7 +211,8 @@ DiskIntersection intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 cent
             const double span = std::max(gap[next_crossing], 0.0);
             add_sector(m, radius, crossings[next_crossing].angle, span);
             out.arc_length += radius * span;
-            out.boundary.push_back({s.b + centre, arc_piece});
+            // An arc of zero span (a vertex on the circle) is no piece of the boundary.
+            if (span > 0.0) out.boundary.push_back({s.b + centre, arc_piece});
             ++next_crossing;
         }
     }

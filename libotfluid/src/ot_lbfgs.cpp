@@ -8,7 +8,9 @@
 //    forced_stop / roundoff_limited: the objective catches, keeps the exception and forces a stop;
 //    the tolerance test itself stops through forced_stop.
 // The best point seen (lowest max relative area error) is the result, whatever NLopt returns.
+#include <algorithm>
 #include <exception>
+#include <limits>
 #include <nlopt.hpp>
 
 #include "ot_problem.hpp"
@@ -25,6 +27,7 @@ struct LbfgsContext {
     std::vector<double> best_weights;
     PowerDiagram best_diagram;
     bool converged = false;
+    bool start_had_empty_cells = false;
     bool out_of_evaluations = false;
     std::string failure;
     std::vector<double> error_history;
@@ -42,7 +45,9 @@ double objective(const std::vector<double>& x, std::vector<double>& gradient, vo
             ctx.weights[i] = x[i] * unit;
         }
         PowerDiagram diagram = p.diagram(ctx.weights);
-        ++ctx.evaluations;
+        if (++ctx.evaluations == 1)
+            ctx.start_had_empty_cells =
+                std::any_of(diagram.cells.begin(), diagram.cells.end(), [](const Cell& c) { return c.empty(); });
         double g = 0.0;
         for (std::size_t i = 0; i < x.size(); ++i) {
             const Cell& c = diagram.cells[i];
@@ -86,33 +91,46 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
     optimizer.set_vector_storage(static_cast<unsigned>(std::max(1, problem.def->lbfgs_memory)));
     optimizer.set_ftol_rel(1e-30);
     optimizer.set_xtol_rel(1e-30);
-    // One extra so that our own counter, not NLopt's, decides "limit reached".
-    optimizer.set_maxeval(problem.def->max_evaluations + 1);
-
     std::vector<double> x(n);
     for (std::size_t i = 0; i < n; ++i) x[i] = weights[i] / problem.mean_target;
-    double value = 0.0;
     std::string nlopt_outcome;
-    try {
-        const nlopt::result r = optimizer.optimize(x, value);
-        switch (r) {
-            case nlopt::FTOL_REACHED: nlopt_outcome = "NLopt: relative objective change below ftol"; break;
-            case nlopt::XTOL_REACHED: nlopt_outcome = "NLopt: relative step below xtol"; break;
-            case nlopt::MAXEVAL_REACHED: nlopt_outcome = "NLopt: evaluation limit"; break;
-            default: nlopt_outcome = "NLopt stopped by itself (code " + std::to_string(static_cast<int>(r)) +
-                                     "; its gradient test is |g_i| <= 1e-8)";
+    // When NLopt stops by itself (its line search fails: "nlopt failure", roundoff, ftol on a step of
+    // exactly zero change), restart from the best point with an empty memory, as long as the last run
+    // improved on its start.
+    int restarts = 0;
+    double error_at_start = std::numeric_limits<double>::infinity();
+    for (;;) {
+        // One extra so that our own counter, not NLopt's, decides "limit reached".
+        optimizer.set_maxeval(problem.def->max_evaluations - ctx.evaluations + 1);
+        double value = 0.0;
+        try {
+            const nlopt::result r = optimizer.optimize(x, value);
+            switch (r) {
+                case nlopt::FTOL_REACHED: nlopt_outcome = "NLopt: relative objective change below ftol"; break;
+                case nlopt::XTOL_REACHED: nlopt_outcome = "NLopt: relative step below xtol"; break;
+                case nlopt::MAXEVAL_REACHED: nlopt_outcome = "NLopt: evaluation limit"; break;
+                default: nlopt_outcome = "NLopt stopped by itself (code " + std::to_string(static_cast<int>(r)) +
+                                         "; its gradient test is |g_i| <= 1e-8)";
+            }
+        } catch (const nlopt::forced_stop&) {
+            nlopt_outcome = "forced stop";
+        } catch (const nlopt::roundoff_limited&) {
+            nlopt_outcome = "NLopt: roundoff limited (the line search made no progress)";
+        } catch (const std::exception& e) {
+            nlopt_outcome = std::string("NLopt: ") + e.what();
         }
-    } catch (const nlopt::forced_stop&) {
-        nlopt_outcome = "forced stop";
-    } catch (const nlopt::roundoff_limited&) {
-        nlopt_outcome = "NLopt: roundoff limited (the line search made no progress)";
-    } catch (const std::exception& e) {
-        nlopt_outcome = std::string("NLopt: ") + e.what();
+        if (ctx.converged || ctx.out_of_evaluations || !ctx.failure.empty() || ctx.best_weights.empty()) break;
+        if (!(ctx.best_error < error_at_start) || restarts >= 50) break;
+        ++restarts;
+        error_at_start = ctx.best_error;
+        for (std::size_t i = 0; i < n; ++i) x[i] = ctx.best_weights[i] / problem.mean_target;
     }
+    if (restarts > 0) nlopt_outcome += " (after " + std::to_string(restarts) + " restarts)";
 
     OtResult result;
     result.evaluations = ctx.evaluations;
     result.iterations = ctx.evaluations;
+    result.start_had_empty_cells = ctx.start_had_empty_cells;
     result.error_history = std::move(ctx.error_history);
     if (ctx.best_weights.empty()) {
         result.status = OtStatus::failed;

@@ -1,7 +1,7 @@
 // Damped Newton for the OT dual (Kitagawa, Mérigot & Thibert 2019; docs/math.md, "Damped Newton").
 // Each iteration solves J δ = λ − |C| with the area Jacobian J of eq. (N1)-(N2), then halves the step
 // until every cell (and the air) keeps at least ε0 = ½ min(min λ_i, smallest area at the start) and the
-// max relative area error falls by the factor (1 − α/2) (N3).
+// relative ℓ2 area error falls by the factor (1 − α/2) (N6). It stops on the max relative area error.
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -25,11 +25,8 @@ int find_root(std::vector<int>& parent, int i) {
     return i;
 }
 
-// The gauge (docs/math.md, (N4)): a connected group of cells that touches no air can shift its weights
-// together without changing any area, so one weight per such group is pinned (δ = 0). Returns the pins.
-std::vector<int> pinned_sites(const PowerDiagram& diagram, const std::vector<JacobianEntry>& entries,
-                              bool free_surface) {
-    const int n = static_cast<int>(diagram.cells.size());
+// The connected groups of cells (linked by edges of positive length): the root site of each site.
+std::vector<int> cell_groups(std::size_t n, const std::vector<JacobianEntry>& entries) {
     std::vector<int> parent(n);
     std::iota(parent.begin(), parent.end(), 0);
     for (const JacobianEntry& e : entries)
@@ -38,14 +35,41 @@ std::vector<int> pinned_sites(const PowerDiagram& diagram, const std::vector<Jac
             const int b = find_root(parent, e.col);
             if (a != b) parent[std::max(a, b)] = std::min(a, b);
         }
+    for (std::size_t i = 0; i < n; ++i) parent[i] = find_root(parent, static_cast<int>(i));
+    return parent;
+}
+
+// The gauge (docs/math.md, (N4)): a connected group of cells that touches no air can shift its weights
+// together without changing any area, so one weight per such group is pinned (δ = 0). Returns the pins.
+std::vector<int> pinned_sites(const PowerDiagram& diagram, const std::vector<int>& group, bool free_surface) {
+    const std::size_t n = group.size();
     std::vector<char> touches_air(n, 0);
     if (free_surface)
-        for (int i = 0; i < n; ++i)
-            if (diagram.cells[i].arc_length > 0.0) touches_air[find_root(parent, i)] = 1;
+        for (std::size_t i = 0; i < n; ++i)
+            if (diagram.cells[i].arc_length > 0.0) touches_air[group[i]] = 1;
     std::vector<int> pins;
-    for (int i = 0; i < n; ++i)
-        if (find_root(parent, i) == i && !touches_air[i]) pins.push_back(i);
+    for (std::size_t i = 0; i < n; ++i)
+        if (group[i] == static_cast<int>(i) && !touches_air[i]) pins.push_back(static_cast<int>(i));
     return pins;
+}
+
+// In a group that touches no air the areas can only trade among themselves, so J δ = λ − |C| is
+// solvable only if the group's residuals sum to 0. Rounding leaves ~N·1e-17 of total area over;
+// pinning alone would pour all of it into the pinned cell (a relative error floor of ~1e-9 at
+// N = 10⁴). Projecting out each pinned group's mean residual spreads it evenly instead (N5).
+void project_group_means(Vector& rhs, const std::vector<int>& group, const std::vector<int>& pins) {
+    const std::size_t n = group.size();
+    std::vector<double> sum(n, 0.0);
+    std::vector<int> count(n, 0);
+    std::vector<char> pinned_group(n, 0);
+    for (int p : pins) pinned_group[group[p]] = 1;
+    for (std::size_t i = 0; i < n; ++i)
+        if (pinned_group[group[i]]) {
+            sum[group[i]] += rhs[static_cast<Eigen::Index>(i)];
+            ++count[group[i]];
+        }
+    for (std::size_t i = 0; i < n; ++i)
+        if (pinned_group[group[i]]) rhs[static_cast<Eigen::Index>(i)] -= sum[group[i]] / count[group[i]];
 }
 
 }  // namespace
@@ -96,10 +120,27 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights) {
     result.error_history.push_back(error);
     const double area_floor = 0.5 * std::min(problem.min_target, problem.smallest_area(diagram));
 
+    // The damping test measures progress in the relative ℓ2 norm of the area errors (air included), as
+    // KMT do; only the stopping test uses the max norm. With the max norm, one cell that gets slightly
+    // worse rejects a step that improves all others: on 1000 sites clustered in a corner with air it
+    // stalled at 0.91 after 300 evaluations, where the ℓ2 test converges in 50 (docs/benchmarks.md).
+    auto relative_l2_error = [&](const PowerDiagram& d) {
+        double sum = 0.0;
+        for (std::size_t i = 0; i < n; ++i) {
+            const double e = (d.cells[i].area - problem.targets[i]) / problem.targets[i];
+            sum += e * e;
+        }
+        if (def.free_surface) {
+            const double e = (d.air_area() - problem.air_target) / problem.air_target;
+            sum += e * e;
+        }
+        return std::sqrt(sum);
+    };
     std::vector<Eigen::Triplet<double>> triplets;
     Vector rhs(static_cast<Eigen::Index>(n));
     Vector step(static_cast<Eigen::Index>(n));
     std::vector<double> trial(n);
+    double last_alpha = 1.0;
     while (error > def.tolerance) {
         if (result.evaluations >= def.max_evaluations)
             return give_up(OtStatus::limit_reached,
@@ -109,7 +150,8 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights) {
 
         // J δ = λ − |C|  (N3), with one weight per air-free group pinned.
         const std::vector<JacobianEntry> entries = area_jacobian(diagram, problem.sites, weights, def.free_surface);
-        const std::vector<int> pins = pinned_sites(diagram, entries, def.free_surface);
+        const std::vector<int> group = cell_groups(n, entries);
+        const std::vector<int> pins = pinned_sites(diagram, group, def.free_surface);
         std::vector<char> pinned(n, 0);
         for (int p : pins) pinned[p] = 1;
         triplets.clear();
@@ -119,8 +161,9 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights) {
         for (int p : pins) triplets.emplace_back(p, p, 1.0);
         SparseMatrix jacobian(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
         jacobian.setFromTriplets(triplets.begin(), triplets.end());
-        for (std::size_t i = 0; i < n; ++i)
-            rhs[static_cast<Eigen::Index>(i)] = pinned[i] ? 0.0 : problem.targets[i] - diagram.cells[i].area;
+        for (std::size_t i = 0; i < n; ++i) rhs[static_cast<Eigen::Index>(i)] = problem.targets[i] - diagram.cells[i].area;
+        project_group_means(rhs, group, pins);
+        for (int p : pins) rhs[p] = 0.0;
 
         bool solved = false;
         if (def.linear_solver == NewtonLinearSolver::cholesky) {
@@ -143,9 +186,11 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights) {
             return give_up(OtStatus::singular, "the area Jacobian could not be factorised or solved", std::move(diagram),
                            error);
 
-        // Damping (KMT): α = 1, 1/2, 1/4, ... until the smallest area stays above the floor and the error
-        // decreases by (1 − α/2).
-        double alpha = 1.0;
+        // Damping (KMT): halve α until the smallest area stays above the floor and the relative ℓ2 error
+        // decreases by (1 − α/2). The search starts at twice the last accepted α rather than at 1: far from the solution it saves
+        // the halvings that every step would repeat, near it α is back to 1 after a few steps.
+        const double current_l2 = relative_l2_error(diagram);
+        double alpha = std::min(1.0, 2.0 * last_alpha);
         bool accepted = false;
         for (int halvings = 0; halvings <= 30; ++halvings, alpha *= 0.5) {
             if (result.evaluations >= def.max_evaluations) break;
@@ -153,7 +198,7 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights) {
             PowerDiagram candidate = problem.diagram(trial);
             ++result.evaluations;
             const double candidate_error = problem.error(candidate);
-            if (problem.smallest_area(candidate) >= area_floor && candidate_error <= (1.0 - 0.5 * alpha) * error) {
+            if (problem.smallest_area(candidate) >= area_floor && relative_l2_error(candidate) <= (1.0 - 0.5 * alpha) * current_l2) {
                 weights.swap(trial);
                 diagram = std::move(candidate);
                 error = candidate_error;
@@ -164,12 +209,14 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights) {
         if (!accepted) {
             if (result.evaluations >= def.max_evaluations) continue;  // reported as limit_reached above
             return give_up(OtStatus::stopped_early,
-                           "Newton damping found no acceptable step (α < 2^-30); max relative area error " +
+                           "Newton damping found no acceptable step in 30 halvings; max relative area error " +
                                format_error(error),
                            std::move(diagram), error);
         }
         ++result.iterations;
+        last_alpha = alpha;
         result.error_history.push_back(error);
+        result.step_sizes.push_back(alpha);
     }
     result.status = OtStatus::converged;
     result.weights = std::move(weights);

@@ -87,9 +87,10 @@ OtProblem make_problem(std::span<const Vec2> sites, std::span<const double> targ
     std::ostringstream m;
     m.precision(17);
     if (def.free_surface) {
-        if (!(total < box_area)) {
+        // An air phase thinner than 1e-12 of the box is rounding, not air (the scene layer agrees).
+        if (!(total < box_area * (1.0 - 1e-12))) {
             m << "OT solve: the fluid volume " << total << " must be below the box area " << box_area
-              << " with a free surface";
+              << " (by more than 1e-12 relative) with a free surface";
             throw Error(m.str());
         }
         p.air_target = box_area - total;

@@ -57,8 +57,11 @@ void validate_diagram_input(std::span<const Vec2> sites, std::span<const double>
 PowerDiagram compute_power_diagram(std::span<const Vec2> sites, std::span<const double> weights,
                                    const DiagramDef& def) {
     validate_diagram_input(sites, weights, def.box);
-    if (def.air_weight && !std::isfinite(*def.air_weight))
-        throw Error("power diagram: the air weight is not finite");
+    if (def.air_weight && !std::isfinite(*def.air_weight)) {
+        std::ostringstream m;
+        m << "power diagram: the air weight " << *def.air_weight << " is not finite";
+        throw Error(m.str());
+    }
     if (sites.empty()) {
         PowerDiagram empty;
         empty.box_area = def.box.area();

@@ -55,7 +55,8 @@ struct OtResult {
     double max_relative_area_error = 0.0;
     double seconds = 0.0;
     bool start_had_empty_cells = false;   // the starting weights left a cell empty; they were repaired
-    std::vector<double> error_history;    // max relative area error after each accepted iterate
+    std::vector<double> error_history;    // max relative area error at the start and after each iterate
+    std::vector<double> step_sizes;       // Newton: the damping α of each accepted step
 
     bool converged() const { return status == OtStatus::converged; }
 };

@@ -1,0 +1,66 @@
+// Shared by the tests: reproducible random inputs (a fixed 64-bit generator and our own uniform
+// draw, so the numbers do not depend on the standard library's distributions).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "otfluid/geometry.hpp"
+
+namespace otfluid::test {
+
+class Random {
+public:
+    explicit Random(std::uint64_t seed) : engine_(seed) {}
+    double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
+    double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+
+private:
+    std::mt19937_64 engine_;
+};
+
+inline std::vector<Vec2> random_sites(std::size_t n, std::uint64_t seed, const Box& box = {}) {
+    Random random(seed);
+    std::vector<Vec2> sites(n);
+    for (Vec2& p : sites) p = {random.uniform(box.min.x, box.max.x), random.uniform(box.min.y, box.max.y)};
+    return sites;
+}
+
+// Sites squeezed into the corner [0, side]² of the unit box.
+inline std::vector<Vec2> clustered_sites(std::size_t n, std::uint64_t seed, double side = 0.05) {
+    return random_sites(n, seed, Box{{0.0, 0.0}, {side, side}});
+}
+
+// Four Gaussian clusters (σ = 0.07) inside the unit box: strongly non-uniform density, as a fluid that
+// has bunched up. Points falling outside are drawn again.
+inline std::vector<Vec2> gaussian_clusters(std::size_t n, std::uint64_t seed) {
+    Random random(seed);
+    const Vec2 centres[] = {{0.25, 0.3}, {0.7, 0.25}, {0.3, 0.75}, {0.72, 0.7}};
+    std::vector<Vec2> sites;
+    sites.reserve(n);
+    while (sites.size() < n) {
+        // Box–Muller from two uniforms in (0, 1].
+        const double u1 = 1.0 - random.uniform();
+        const double u2 = random.uniform();
+        const double radius = 0.07 * std::sqrt(-2.0 * std::log(u1));
+        const Vec2 p = centres[sites.size() % 4] + Vec2{radius * std::cos(6.283185307179586 * u2),
+                                                        radius * std::sin(6.283185307179586 * u2)};
+        if (Box{}.contains(p)) sites.push_back(p);
+    }
+    return sites;
+}
+
+// A k × k grid with each site moved by up to 30% of the spacing: well spread, as particles of a fluid.
+inline std::vector<Vec2> jittered_grid(std::size_t k, std::uint64_t seed) {
+    Random random(seed);
+    std::vector<Vec2> sites;
+    for (std::size_t a = 0; a < k; ++a)
+        for (std::size_t b = 0; b < k; ++b)
+            sites.push_back({(static_cast<double>(a) + 0.5 + 0.3 * random.uniform(-1.0, 1.0)) / static_cast<double>(k),
+                             (static_cast<double>(b) + 0.5 + 0.3 * random.uniform(-1.0, 1.0)) / static_cast<double>(k)});
+    return sites;
+}
+
+}  // namespace otfluid::test

@@ -1,0 +1,360 @@
+// The OT solvers: the dual and its derivatives against finite differences, convergence of both
+// methods with and without a free surface, agreement between backends and between methods, hard
+// starts, warm starts and the observed order of Newton's convergence.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "otfluid/error.hpp"
+#include "otfluid/ot_solver.hpp"
+#include "support.hpp"
+
+using namespace otfluid;
+using otfluid::test::clustered_sites;
+using otfluid::test::random_sites;
+
+namespace {
+
+std::vector<double> uniform_targets(std::size_t n, double total) { return std::vector<double>(n, total / static_cast<double>(n)); }
+
+// Two families of sites, target areas in ratio 1:4, summing to `total`.
+std::vector<double> two_family_targets(std::size_t n, double total) {
+    std::vector<double> t(n);
+    double sum = 0.0;
+    for (std::size_t i = 0; i < n; ++i) sum += t[i] = (i % 2 == 0) ? 1.0 : 4.0;
+    for (double& x : t) x *= total / sum;
+    return t;
+}
+
+OtDef make_def(OtMethod method, bool air, double tolerance, DiagramBackend backend = DiagramBackend::cgal) {
+    OtDef def;
+    def.method = method;
+    def.free_surface = air;
+    def.tolerance = tolerance;
+    def.backend = backend;
+    def.max_evaluations = method == OtMethod::lbfgs ? 20000 : 200;
+    return def;
+}
+
+bool all_finite(const std::vector<double>& v) {
+    return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
+double max_abs_difference(const std::vector<double>& a, const std::vector<double>& b) {
+    double d = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+    return d;
+}
+
+}  // namespace
+
+TEST_CASE("the dual's gradient matches central finite differences", "[ot][dual]") {
+    for (const bool air : {false, true}) {
+        DYNAMIC_SECTION((air ? "with air" : "without air")) {
+            const std::size_t n = 60;
+            const auto sites = random_sites(n, 11);
+            const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
+            test::Random random(12);
+            std::vector<double> weights(n);
+            // Non-optimal weights: spread up to the mean cell area; with air, disks cut by neighbours.
+            for (double& w : weights) w = random.uniform(air ? 0.2 : 0.0, 1.0) / static_cast<double>(n);
+            const OtDef def = make_def(OtMethod::newton, air, 1e-6);
+            const DualEvaluation at = evaluate_dual(sites, targets, weights, def);
+            double largest = 0.0;
+            for (double g : at.gradient) largest = std::max(largest, std::abs(g));
+            const double h = 1e-6 / static_cast<double>(n);
+            for (std::size_t i = 0; i < n; i += 7) {
+                auto shifted = weights;
+                shifted[i] = weights[i] + h;
+                const double up = evaluate_dual(sites, targets, shifted, def).value;
+                shifted[i] = weights[i] - h;
+                const double down = evaluate_dual(sites, targets, shifted, def).value;
+                const double finite_difference = (up - down) / (2.0 * h);
+                CHECK_THAT(finite_difference, Catch::Matchers::WithinAbs(at.gradient[i], 1e-6 * largest));
+            }
+        }
+    }
+}
+
+TEST_CASE("the dual is concave: it lies below its tangent planes", "[ot][dual]") {
+    for (const bool air : {false, true}) {
+        const std::size_t n = 80;
+        const auto sites = random_sites(n, 21);
+        const auto targets = uniform_targets(n, air ? 0.6 : 1.0);
+        const OtDef def = make_def(OtMethod::newton, air, 1e-6);
+        test::Random random(22);
+        for (int pair = 0; pair < 20; ++pair) {
+            std::vector<double> a(n), b(n);
+            for (std::size_t i = 0; i < n; ++i) {
+                a[i] = random.uniform(-1.0, 2.0) / static_cast<double>(n);
+                b[i] = random.uniform(-1.0, 2.0) / static_cast<double>(n);
+            }
+            const DualEvaluation ga = evaluate_dual(sites, targets, a, def);
+            const double gb = evaluate_dual(sites, targets, b, def).value;
+            double tangent = ga.value;
+            for (std::size_t i = 0; i < n; ++i) tangent += ga.gradient[i] * (b[i] - a[i]);
+            CHECK(gb <= tangent + 1e-15);
+        }
+    }
+}
+
+TEST_CASE("the area Jacobian matches finite differences of the areas", "[ot][newton]") {
+    for (const bool air : {false, true}) {
+        DYNAMIC_SECTION((air ? "with air" : "without air")) {
+            const std::size_t n = 50;
+            const auto sites = random_sites(n, 31);
+            test::Random random(32);
+            std::vector<double> weights(n);
+            // With air: radii around the cell size, so that some disks are cut by neighbours, some by the box.
+            for (double& w : weights) w = random.uniform(air ? 0.15 : 0.0, air ? 0.5 : 1.0) / static_cast<double>(n);
+            DiagramDef d;
+            if (air) d.air_weight = 0.0;
+            const PowerDiagram diagram = compute_power_diagram(sites, weights, d);
+            std::map<std::pair<int, int>, double> jacobian;
+            for (const JacobianEntry& e : area_jacobian(diagram, sites, weights, air)) jacobian[{e.row, e.col}] += e.value;
+            // The cases the issue names are present: cells on the box, disks cut by neighbours.
+            std::size_t touching_box = 0, arc_and_neighbours = 0;
+            for (const Cell& c : diagram.cells) {
+                const bool on_box = std::any_of(c.boundary.begin(), c.boundary.end(),
+                                                [](const CellVertex& v) { return v.neighbour == box_edge; });
+                const bool has_neighbour = std::any_of(c.boundary.begin(), c.boundary.end(),
+                                                       [](const CellVertex& v) { return v.neighbour >= 0; });
+                touching_box += on_box;
+                arc_and_neighbours += c.arc_length > 0.0 && has_neighbour;
+            }
+            CHECK(touching_box > 0);
+            if (air) CHECK(arc_and_neighbours > 0);
+            const double h = 1e-7 / static_cast<double>(n);
+            for (std::size_t j = 0; j < n; j += 3) {
+                auto up = weights, down = weights;
+                up[j] += h;
+                down[j] -= h;
+                const PowerDiagram du = compute_power_diagram(sites, up, d);
+                const PowerDiagram dd = compute_power_diagram(sites, down, d);
+                for (std::size_t i = 0; i < n; ++i) {
+                    const double fd = (du.cells[i].area - dd.cells[i].area) / (2.0 * h);
+                    const auto it = jacobian.find({static_cast<int>(i), static_cast<int>(j)});
+                    const double analytic = it == jacobian.end() ? 0.0 : it->second;
+                    CHECK_THAT(fd, Catch::Matchers::WithinAbs(analytic, 1e-5 * (1.0 + std::abs(analytic))));
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("L-BFGS converges to 1e-6 on random sites, with and without air, both backends", "[ot][lbfgs]") {
+    for (const std::size_t n : {100, 1000, 5000}) {
+        for (const bool air : {false, true}) {
+            for (const DiagramBackend backend : {DiagramBackend::cgal, DiagramBackend::clipper}) {
+                if (backend == DiagramBackend::clipper && n > 1000) continue;
+                DYNAMIC_SECTION("N=" << n << (air ? " air " : " no air ") << to_string(backend)) {
+                    const auto sites = random_sites(n, 100 + n);
+                    const auto targets = uniform_targets(n, air ? 0.55 : 1.0);
+                    const OtResult r = solve_ot(sites, targets, make_def(OtMethod::lbfgs, air, 1e-6, backend));
+                    INFO(r.reason << " after " << r.evaluations << " evaluations");
+                    REQUIRE(r.converged());
+                    CHECK(r.max_relative_area_error <= 1e-6);
+                    CHECK(max_relative_area_error(r.diagram, targets, air) <= 1e-6);
+                    // The result is in the documented gauge.
+                    if (!air) {
+                        double mean = 0.0;
+                        for (double w : r.weights) mean += w;
+                        CHECK_THAT(mean / static_cast<double>(n), Catch::Matchers::WithinAbs(0.0, 1e-12 / static_cast<double>(n)));
+                    }
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("weights found with one backend meet the tolerance when evaluated with the other", "[ot][lbfgs]") {
+    const std::size_t n = 400;
+    for (const bool air : {false, true}) {
+        const auto sites = random_sites(n, 41);
+        const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
+        for (const auto& [solve_with, check_with] :
+             {std::pair{DiagramBackend::cgal, DiagramBackend::clipper}, std::pair{DiagramBackend::clipper, DiagramBackend::cgal}}) {
+            const OtResult r = solve_ot(sites, targets, make_def(OtMethod::lbfgs, air, 1e-6, solve_with));
+            REQUIRE(r.converged());
+            DiagramDef d;
+            d.backend = check_with;
+            if (air) d.air_weight = r.air_weight;
+            const PowerDiagram other = compute_power_diagram(sites, r.weights, d);
+            CHECK(max_relative_area_error(other, targets, air) <= 1e-6);
+        }
+    }
+}
+
+TEST_CASE("non-uniform targets in ratio 1:4, on random sites and on a grid", "[ot][lbfgs][newton]") {
+    const std::size_t k = 20;
+    std::vector<Vec2> grid_sites;
+    for (std::size_t a = 0; a < k; ++a)
+        for (std::size_t b = 0; b < k; ++b) grid_sites.push_back({(a + 0.5) / k, (b + 0.5) / k});
+    const std::vector<Vec2> random = random_sites(k * k, 51);
+    const std::vector<Vec2>& grid = grid_sites;
+    for (const std::vector<Vec2>* sites : {&grid, &random}) {
+        for (const bool air : {false, true}) {
+            const auto targets = two_family_targets(sites->size(), air ? 0.5 : 1.0);
+            for (const OtMethod method : {OtMethod::lbfgs, OtMethod::newton}) {
+                const double tolerance = method == OtMethod::newton ? 1e-10 : 1e-6;
+                const OtResult r = solve_ot(*sites, targets, make_def(method, air, tolerance));
+                INFO(to_string(method) << (air ? " air" : " no air") << ": " << r.reason);
+                REQUIRE(r.converged());
+                CHECK(max_relative_area_error(r.diagram, targets, air) <= tolerance);
+            }
+        }
+    }
+}
+
+TEST_CASE("hard starts end in convergence or an honest status, never NaN", "[ot][lbfgs][newton]") {
+    const std::size_t n = 500;
+    const auto clustered = clustered_sites(n, 61);
+    const auto sites = random_sites(n, 62);
+    // Many empty cells: half the weights far below their neighbours'.
+    std::vector<double> hostile(n, 0.0);
+    for (std::size_t i = 0; i < n; i += 2) hostile[i] = -20.0 / static_cast<double>(n);
+    for (const OtMethod method : {OtMethod::lbfgs, OtMethod::newton}) {
+        for (const bool air : {false, true}) {
+            const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
+            for (const bool hostile_start : {false, true}) {
+                const auto& s = hostile_start ? sites : clustered;
+                OtDef def = make_def(method, air, 1e-6);
+                def.max_evaluations = method == OtMethod::lbfgs ? 3000 : 100;
+                const OtResult r = hostile_start ? solve_ot(s, targets, def, hostile) : solve_ot(s, targets, def);
+                INFO(to_string(method) << (air ? " air" : " no air") << (hostile_start ? " empty cells" : " clustered")
+                                       << ": " << to_string(r.status) << " " << r.reason);
+                CHECK(all_finite(r.weights));
+                CHECK(std::isfinite(r.max_relative_area_error));
+                if (r.converged()) {
+                    CHECK(max_relative_area_error(r.diagram, targets, air) <= 1e-6);
+                } else {
+                    CHECK_FALSE(r.reason.empty());
+                }
+                if (hostile_start && method == OtMethod::newton) {
+                    CHECK(r.start_had_empty_cells);
+                    CHECK(r.converged());
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("a warm start after a small move costs fewer evaluations than a cold start", "[ot][lbfgs][newton]") {
+    // Well-spread sites, as in a simulation, each moved by 1% of the spacing. The issue hoped for a
+    // third of the cold-start evaluations; L-BFGS converges linearly, so its cost follows
+    // log(start error / tolerance) and a warm start saves 30-50% (docs/benchmarks.md).
+    const std::size_t k = 32;
+    for (const OtMethod method : {OtMethod::lbfgs, OtMethod::newton}) {
+        for (const bool air : {false, true}) {
+            auto sites = test::jittered_grid(k, 70);
+            const std::size_t n = sites.size();
+            const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
+            const OtDef def = make_def(method, air, 1e-6);
+            const OtResult cold = solve_ot(sites, targets, def);
+            REQUIRE(cold.converged());
+            test::Random random(72);
+            const double step = 0.01 / static_cast<double>(k);
+            for (Vec2& p : sites)
+                p = {std::clamp(p.x + random.uniform(-step, step), 0.0, 1.0), std::clamp(p.y + random.uniform(-step, step), 0.0, 1.0)};
+            const OtResult recold = solve_ot(sites, targets, def);
+            const OtResult warm = solve_ot(sites, targets, def, cold.weights);
+            INFO(to_string(method) << (air ? " air" : " no air") << ": cold " << recold.evaluations << ", warm " << warm.evaluations);
+            REQUIRE(warm.converged());
+            CHECK(warm.evaluations < recold.evaluations);
+            CHECK(warm.error_history.front() < 0.1 * recold.error_history.front());
+        }
+    }
+}
+
+TEST_CASE("Newton reaches 1e-10 from a cold start with order of convergence at least 1.5", "[ot][newton]") {
+    for (const std::size_t n : {1000, 10000}) {
+        for (const bool clustered : {false, true}) {
+            for (const bool air : {false, true}) {
+                DYNAMIC_SECTION("N=" << n << (clustered ? " clustered" : " random") << (air ? " air" : " no air")) {
+                    const auto sites = clustered ? test::gaussian_clusters(n, 80 + n) : random_sites(n, 81 + n);
+                    const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
+                    const OtResult r = solve_ot(sites, targets, make_def(OtMethod::newton, air, 1e-10));
+                    INFO(r.reason);
+                    REQUIRE(r.converged());
+                    CHECK(max_relative_area_error(r.diagram, targets, air) <= 1e-10);
+                    // Order over the undamped steps in the asymptotic regime (errors below 0.1) that stay
+                    // clear of the rounding floor: ~1e-12 at N = 10⁴ (measured: one step from 2.9e-7 lands
+                    // on 1.7e-12 where e² predicts 2e-14), so the last error counted is ≥ 1e-11.
+                    const auto& e = r.error_history;
+                    int checked = 0;
+                    for (std::size_t k = 2; k < e.size(); ++k) {
+                        if (r.step_sizes[k - 1] != 1.0 || r.step_sizes[k - 2] != 1.0) continue;
+                        if (e[k - 2] > 0.1 || e[k] < 1e-11) continue;
+                        const double order = std::log(e[k] / e[k - 1]) / std::log(e[k - 1] / e[k - 2]);
+                        INFO("step " << k << ": errors " << e[k - 2] << " " << e[k - 1] << " " << e[k]);
+                        CHECK(order >= 1.5);
+                        ++checked;
+                    }
+                    CHECK(checked >= 1);
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("Newton at 1e-10 and L-BFGS at 1e-7 find the same weights", "[ot][newton][lbfgs]") {
+    const std::size_t n = 1000;
+    for (const bool air : {false, true}) {
+        const auto sites = random_sites(n, 91);
+        const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
+        const OtResult newton = solve_ot(sites, targets, make_def(OtMethod::newton, air, 1e-10));
+        const OtResult lbfgs = solve_ot(sites, targets, make_def(OtMethod::lbfgs, air, 1e-7));
+        REQUIRE(newton.converged());
+        REQUIRE(lbfgs.converged());
+        // One Newton correction at the L-BFGS weights: a Newton solve allowed its start and one step.
+        OtDef one_step = make_def(OtMethod::newton, air, 1e-300);
+        one_step.max_evaluations = 2;
+        const OtResult corrected = solve_ot(sites, targets, one_step, lbfgs.weights);
+        REQUIRE(corrected.iterations == 1);
+        REQUIRE(corrected.step_sizes.at(0) == 1.0);
+        const double correction = max_abs_difference(corrected.weights, lbfgs.weights);
+        CHECK(correction > 0.0);
+        CHECK(max_abs_difference(newton.weights, lbfgs.weights) <= 10.0 * correction);
+    }
+}
+
+TEST_CASE("bad solver input raises an error naming the value", "[ot]") {
+    const auto sites = random_sites(10, 1);
+    const auto targets = uniform_targets(10, 1.0);
+    const OtDef def;
+    using Catch::Matchers::Contains;
+    REQUIRE_THROWS_WITH(solve_ot({}, {}, def), Contains("no sites"));
+    REQUIRE_THROWS_WITH(solve_ot(sites, uniform_targets(9, 1.0), def), Contains("9 target areas"));
+    auto bad = targets;
+    bad[3] = 0.0;
+    REQUIRE_THROWS_WITH(solve_ot(sites, bad, def), Contains("target area 3"));
+    bad[3] = std::nan("");
+    REQUIRE_THROWS_WITH(solve_ot(sites, bad, def), Contains("target area 3"));
+    REQUIRE_THROWS_WITH(solve_ot(sites, uniform_targets(10, 0.9), def), Contains("the target areas sum to 0.8999"));
+    OtDef air = def;
+    air.free_surface = true;
+    REQUIRE_THROWS_WITH(solve_ot(sites, uniform_targets(10, 1.5), air), Contains("below the box area"));
+    REQUIRE_THROWS_WITH(solve_ot(sites, uniform_targets(10, 1.0), air), Contains("below the box area"));
+    auto nan_sites = sites;
+    nan_sites[4].y = std::numeric_limits<double>::infinity();
+    REQUIRE_THROWS_WITH(solve_ot(nan_sites, targets, def), Contains("site 4"));
+    std::vector<double> weights(10, 0.0);
+    weights[7] = std::nan("");
+    REQUIRE_THROWS_WITH(solve_ot(sites, targets, def, weights), Contains("weight 7"));
+    REQUIRE_THROWS_WITH(solve_ot(sites, targets, def, std::vector<double>(3, 0.0)), Contains("3 initial weights"));
+    // Within 1e-9 relative the targets are rescaled rather than refused.
+    const OtResult r = solve_ot(sites, uniform_targets(10, 1.0 + 5e-10), def);
+    CHECK(r.converged());
+}
+
+TEST_CASE("duplicate sites give a failed status, not an exception or NaN", "[ot][newton]") {
+    auto sites = random_sites(50, 3);
+    sites[10] = sites[20];
+    const auto targets = uniform_targets(50, 1.0);
+    const OtResult r = solve_ot(sites, targets, OtDef{});
+    CHECK_FALSE(r.converged());
+    CHECK_THAT(r.reason, Catch::Matchers::Contains("empty"));
+    CHECK(all_finite(r.weights));
+}
