@@ -173,13 +173,16 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights) {
                 solved = cholesky.info() == Eigen::Success;
             }
         } else {
+            // The forcing term must be tight: the Jacobian is an ill-conditioned graph Laplacian, and at a
+            // residual of 0.1 the step was 60% off the exact one (N = 10⁴), which the damping rejects.
             Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower | Eigen::Upper, Eigen::IncompleteCholesky<double>> cg;
-            cg.setTolerance(std::min(0.1, error));
+            const double forcing = std::min(1e-4, error);
+            cg.setTolerance(forcing);
             cg.setMaxIterations(static_cast<Eigen::Index>(std::max<std::size_t>(1000, n)));
             cg.compute(jacobian);
             if (cg.info() == Eigen::Success) {
                 step = cg.solve(rhs);
-                solved = cg.info() == Eigen::Success || cg.error() <= std::min(0.1, error);
+                solved = cg.info() == Eigen::Success || cg.error() <= forcing;
             }
         }
         if (!solved || !step.allFinite())

@@ -1,0 +1,143 @@
+// The stepper: closed forms (free fall of a lone particle, wall reflection), the drop's physics smoke
+// test, every preset stepping at small N, failure detection, and thread-count determinism.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "otfluid/scene.hpp"
+#include "otfluid/stepper.hpp"
+#include "otfluid/threads.hpp"
+
+using namespace otfluid;
+using Catch::Matchers::WithinAbs;
+using Catch::Matchers::WithinRel;
+
+namespace {
+
+// One particle whose disk lies well inside the box: its cell is that disk, centred on the particle, so
+// the spring vanishes and it falls freely.
+Stepper lone_particle(Vec2 position, Vec2 velocity, double dt) {
+    StepperDef def;
+    def.dt = dt;
+    def.epsilon = 0.01;
+    def.target_areas = {0.01};
+    def.ot.free_surface = true;
+    def.ot.tolerance = 1e-12;
+    State state;
+    state.positions = {position};
+    state.velocities = {velocity};
+    return Stepper(def, state);
+}
+
+Vec2 centre_of_mass(const Stepper& s) {
+    Vec2 sum;
+    double mass = 0.0;
+    for (std::size_t i = 0; i < s.state().positions.size(); ++i) {
+        const double m = s.density_of(i) * s.def().target_areas[i];
+        sum += m * s.state().positions[i];
+        mass += m;
+    }
+    return sum / mass;
+}
+
+}  // namespace
+
+TEST_CASE("a lone particle falls freely: symplectic Euler in closed form", "[stepper]") {
+    const double dt = 0.01, g = 9.81, y0 = 0.7;
+    Stepper s = lone_particle({0.5, y0}, {0.0, 0.0}, dt);
+    for (int k = 1; k <= 20; ++k) {
+        REQUIRE(s.step().ok());
+        // v_k = −g k dt,  y_k = y0 − g dt² k(k+1)/2
+        CHECK_THAT(s.state().velocities[0].y, WithinAbs(-g * k * dt, 1e-12));
+        CHECK_THAT(s.state().positions[0].y, WithinAbs(y0 - g * dt * dt * k * (k + 1) / 2.0, 1e-12));
+        CHECK(s.state().positions[0].x == 0.5);
+        CHECK_THAT(s.state().time, WithinAbs(k * dt, 1e-15));
+    }
+}
+
+TEST_CASE("walls mirror the position and reverse the normal velocity times the restitution", "[stepper]") {
+    const double dt = 0.01;
+    // Heading down fast enough to cross the floor in one step.
+    Stepper s = lone_particle({0.5, 0.06}, {0.0, -10.0}, dt);
+    REQUIRE(s.step().ok());
+    const double v = -10.0 - 9.81 * dt;          // after the velocity update
+    const double y = 0.06 + dt * v;              // below the floor
+    REQUIRE(y < 0.0);
+    CHECK_THAT(s.state().positions[0].y, WithinAbs(-y, 1e-15));
+    CHECK_THAT(s.state().velocities[0].y, WithinAbs(-0.5 * v, 1e-12));
+}
+
+TEST_CASE("drop: the centre of mass falls and every cell holds its target area every step", "[stepper]") {
+    const std::vector<std::string> small{"fluid.0.particles=300"};
+    const SceneDef scene = preset_scene("drop", small);
+    const Simulation sim = make_simulation(scene);
+    Stepper s(sim.stepper, sim.state);
+    double previous_height = centre_of_mass(s).y;
+    for (int k = 0; k < 30; ++k) {
+        const OtResult& ot = s.solve();
+        REQUIRE(ot.converged());
+        CHECK(max_relative_area_error(ot.diagram, s.def().target_areas, true) <= scene.tolerance);
+        REQUIRE(s.step().ok());
+        const double height = centre_of_mass(s).y;
+        if (k >= 2) CHECK(height < previous_height);
+        previous_height = height;
+    }
+}
+
+TEST_CASE("every preset steps at small N", "[stepper]") {
+    for (const std::string& name : preset_names()) {
+        DYNAMIC_SECTION(name) {
+            SceneDef scene = preset_scene(name);
+            std::vector<std::string> overrides;
+            // The tank's lattice fixes its count; the others shrink to keep the test fast.
+            if (name != "tank")
+                for (std::size_t f = 0; f < scene.fluids.size(); ++f)
+                    overrides.push_back("fluid." + std::to_string(f) + ".particles=" + std::to_string(200 / scene.fluids.size()));
+            scene = preset_scene(name, overrides);
+            const Simulation sim = make_simulation(scene);
+            Stepper s(sim.stepper, sim.state);
+            for (int k = 0; k < 3; ++k) {
+                const StepReport r = s.step();
+                INFO(r.message);
+                REQUIRE(r.ok());
+            }
+            const Energies e = s.energies();
+            CHECK(std::isfinite(e.total()));
+            CHECK(e.potential >= 0.0);
+        }
+    }
+}
+
+TEST_CASE("a step far above the stability limit fails with a reason and keeps a finite state", "[stepper]") {
+    const std::vector<std::string> blow_up{"fluid.0.particles=200", "simulation.dt=0.5"};
+    const Simulation sim = make_simulation(preset_scene("drop", blow_up));
+    Stepper s(sim.stepper, sim.state);
+    StepReport r;
+    for (int k = 0; k < 5 && r.ok(); ++k) r = s.step();
+    CHECK_FALSE(r.ok());
+    CHECK_FALSE(r.message.empty());
+    for (const Vec2& p : s.state().positions) CHECK((std::isfinite(p.x) && std::isfinite(p.y)));
+}
+
+TEST_CASE("the same run gives bitwise the same state with 1 and 2 threads", "[stepper]") {
+    const std::vector<std::string> small{"fluid.0.particles=300"};
+    const Simulation sim = make_simulation(preset_scene("dam-break", small));
+    const int default_threads = thread_count();
+    auto run = [&](int threads) {
+        set_thread_count(threads);
+        Stepper s(sim.stepper, sim.state);
+        for (int k = 0; k < 10; ++k) REQUIRE(s.step().ok());
+        return s.state();
+    };
+    const State one = run(1);
+    const State two = run(2);
+    set_thread_count(default_threads);
+    REQUIRE(one.positions.size() == two.positions.size());
+    for (std::size_t i = 0; i < one.positions.size(); ++i) {
+        CHECK(one.positions[i] == two.positions[i]);
+        CHECK(one.velocities[i] == two.velocities[i]);
+        CHECK(one.weights[i] == two.weights[i]);
+    }
+}
