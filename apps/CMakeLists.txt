@@ -1,1 +1,2 @@
 add_subdirectory(otfluid-run)
+add_subdirectory(examples)
