@@ -94,8 +94,11 @@ DiskIntersection intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 cent
     out.edge_length.assign(n, 0.0);
     if (n < 3 || !(radius > 0.0)) return out;
 
-    std::vector<Vec2> u(n);
-    std::vector<char> inside(n);
+    // Scratch kept per thread: this runs once per cell per diagram, and allocation showed in profiles.
+    thread_local std::vector<Vec2> u;
+    thread_local std::vector<char> inside;
+    u.resize(n);
+    inside.resize(n);
     const double r2 = radius * radius;
     bool all_inside = true;
     for (std::size_t k = 0; k < n; ++k) {
@@ -123,13 +126,15 @@ DiskIntersection intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 cent
         bool entry;
         double angle;
     };
-    std::vector<Crossing> crossings;
     struct Segment {
         std::size_t edge;
         Vec2 a, b;
         bool ends_in_exit;
     };
-    std::vector<Segment> segments;
+    thread_local std::vector<Crossing> crossings;
+    thread_local std::vector<Segment> segments;
+    crossings.clear();
+    segments.clear();
     for (std::size_t k = 0; k < n; ++k) {
         const Vec2 p = u[k];
         const Vec2 q = u[(k + 1) % n];
@@ -179,7 +184,8 @@ DiskIntersection intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 cent
     // the gaps between consecutive crossings wind exactly once (G6). Rounding can turn a gap of ~0 (a
     // vertex on the circle) into ~2π; the winding count finds and corrects it.
     const std::size_t c = crossings.size();
-    std::vector<double> gap(c);
+    thread_local std::vector<double> gap;
+    gap.assign(c, 0.0);
     double total = 0.0;
     for (std::size_t k = 0; k < c; ++k) {
         double g = crossings[(k + 1) % c].angle - crossings[k].angle;

@@ -27,7 +27,7 @@ std::string format_number(double value);
 std::string_view to_string(Layout layout);
 std::string_view to_string(Shape::Kind kind);
 
-// The top row of a hydrostatic layer, relative to its site (docs/scenes.md, "hydrostatic layout"): the
+// The top row of a hydrostatic layer, relative to its site (docs/math.md, "Hydrostatic layout" (H1)-(H4)): the
 // cell is [−h/2, h/2] × [bottom, ∞) ∩ disk(0, radius), of area h² and centroid (0, s).
 struct TopRowCell {
     double bottom = 0.0;

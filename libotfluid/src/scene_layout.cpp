@@ -1,6 +1,6 @@
 // Initial particle positions of a scene's fluids: the relaxed layout (random points spread evenly by
 // Lloyd iterations inside each shape) and the hydrostatic layout (a resting square lattice, docs/math.md
-// eq. (H1)-(H4); derivation in docs/scenes.md, "hydrostatic layout"), and the optional perturbation.
+// eq. (H1)-(H4); derivation in docs/math.md, "Hydrostatic layout" (H1)-(H4)), and the optional perturbation.
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -159,7 +159,7 @@ HydrostaticLattice hydrostatic_lattice(const SceneDef& scene, const FluidDef& fl
 
     const double s = scene.epsilon * scene.epsilon * fluid.density * norm(scene.gravity);
     lattice.sag = s;
-    // Bounds on the softness S = s / h, as bounds on ε (docs/scenes.md, "hydrostatic layout"): the
+    // Bounds on the softness S = s / h, as bounds on ε (docs/math.md, "Hydrostatic layout" (H1)-(H4)): the
     // bottom row's sites lie above the floor only if s < h/2, and the top row's disks cover the bottom
     // corners of their cells (so the row below stays square) only if s ≥ h/12.
     const double rho_g = fluid.density * norm(scene.gravity);

@@ -27,7 +27,8 @@ struct Vec2 {
 constexpr double dot(Vec2 a, Vec2 b) { return a.x * b.x + a.y * b.y; }
 constexpr double cross(Vec2 a, Vec2 b) { return a.x * b.y - a.y * b.x; }
 constexpr double squared_norm(Vec2 a) { return dot(a, a); }
-inline double norm(Vec2 a) { return std::hypot(a.x, a.y); }
+// sqrt(x² + y²), not std::hypot: otfluid's lengths are far from overflow, and hypot cost 4% of a run.
+inline double norm(Vec2 a) { return std::sqrt(dot(a, a)); }
 
 // Axis-aligned box [min.x, max.x] x [min.y, max.y]; the default is the unit square.
 struct Box {

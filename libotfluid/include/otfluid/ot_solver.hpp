@@ -89,7 +89,8 @@ DualEvaluation evaluate_dual(std::span<const Vec2> sites, std::span<const double
                              std::span<const double> weights, const OtDef& def);
 
 // The Jacobian of the cell areas with respect to the weights (eq. (N1)-(N2)), as (row, col, value)
-// entries: off-diagonal −ℓ_ij / (2|y_i − y_j|), diagonal their negated row sum plus L_i^arc / (2 r_i).
+// entries: off-diagonal −ℓ_ij / (2|y_i − y_j|), diagonal their negated row sum plus L_i^arc / (2 r_i),
+// with r_i = sqrt(w_i): the diagram must have been built with air weight 0, the solver's gauge.
 struct JacobianEntry {
     int row = 0;
     int col = 0;

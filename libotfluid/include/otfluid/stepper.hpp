@@ -68,7 +68,8 @@ struct StepReport {
 };
 
 // Energies of a state and its solve (docs/math.md, eq. (S3)): kinetic Σ ½ρ_iλ_i|v_i|², potential
-// Σ ρ_iλ_i|g|(y_i − y_min) and spring Σ ∫_{C_i}|x − x_i|² dx / (2ε²).
+// −Σ ρ_iλ_i g·(x_i − x_ref) (= Σ ρ_iλ_i|g|(y_i − y_min) for downward gravity) and spring
+// Σ ∫_{C_i}|x − x_i|² dx / (2ε²).
 struct Energies {
     double kinetic = 0.0;
     double potential = 0.0;
@@ -176,12 +177,15 @@ public:
     Energies energies() {
         const OtResult& ot = solve();
         Energies e;
-        const double g = norm(def_.gravity);
+        // Potential −m g·(x − x_ref) about the box corner lowest along g, so it is ≥ 0; with g = (0, −|g|)
+        // it is m |g| (y − y_min).
+        const Vec2 g = def_.gravity;
+        const Vec2 reference{g.x < 0.0 ? def_.box.min.x : def_.box.max.x, g.y < 0.0 ? def_.box.min.y : def_.box.max.y};
         const double inverse_2eps2 = 0.5 / (def_.epsilon * def_.epsilon);
         for (std::size_t i = 0; i < state_.positions.size(); ++i) {
             const double mass = density_of(i) * def_.target_areas[i];
             e.kinetic += 0.5 * mass * squared_norm(state_.velocities[i]);
-            e.potential += mass * g * (state_.positions[i].y - def_.box.min.y);
+            e.potential -= mass * dot(g, state_.positions[i] - reference);
             e.spring += ot.diagram.cells[i].second_moment * inverse_2eps2;
         }
         return e;
