@@ -551,3 +551,31 @@ TEST_CASE("state dumps read back bit for bit", "[cli][state_io]") {
         CHECK_THAT(e.what(), Contains("bad.csv:3") && Contains("id"));
     }
 }
+
+TEST_CASE("otfluid-run: every preset runs a few steps at small N and its outputs parse", "[cli]") {
+    for (const std::string& name : otfluid::preset_names()) {
+        DYNAMIC_SECTION(name) {
+            const fs::path folder = scratch_folder("preset-" + name);
+            std::string arguments = "--preset " + name + " --steps 2 --frame-every 1 --image-size 48 --quiet --out out";
+            const otfluid::SceneDef scene = otfluid::preset_scene(name);
+            // The tank's lattice fixes its particle count; the others shrink to keep the test fast.
+            if (name != "tank")
+                for (std::size_t f = 0; f < scene.fluids.size(); ++f)
+                    arguments += " --set fluid." + std::to_string(f) + ".particles=" + std::to_string(120 / scene.fluids.size());
+            const Outcome outcome = run_app(folder, arguments);
+            INFO(outcome.err);
+            REQUIRE(outcome.code == 0);
+            const fs::path out = folder / "out";
+            CHECK(read_metrics(out / "metrics.csv").rows.size() == 3);
+            for (int f = 0; f < 3; ++f) {
+                const PngSize size = decode_png(out / "frames" / ("frame_0000" + std::to_string(f) + ".png"));
+                CHECK(size.width == 48);
+                CHECK(size.height == 48);
+            }
+            CHECK(decode_gif(out / "animation.gif").frames == 3);
+            const otfluid::StateDump dump = otfluid::read_state_dump(out / "state" / "step_00002.csv");
+            CHECK(dump.air_weight.has_value() == scene.free_surface());
+            CHECK(otfluid::load_scene(out / "scene.toml").name == scene.name);
+        }
+    }
+}
