@@ -21,6 +21,7 @@
 #include <catch2/catch.hpp>
 
 #include "otfluid/geometry.hpp"
+#include "support.hpp"
 
 using otfluid::DiskIntersection;
 using otfluid::Moments;
@@ -32,18 +33,7 @@ namespace {
 
 constexpr double pi = std::numbers::pi;
 
-// Uniform in [lo, hi) from the raw 64-bit output of mt19937_64, whose sequence the standard fixes (the
-// standard distributions are implementation-defined, so this keeps the random cases identical everywhere).
-class Random {
-public:
-    explicit Random(std::uint64_t seed) : engine_(seed) {}
-    double uniform(double lo, double hi) {
-        return lo + (hi - lo) * static_cast<double>(engine_() >> 11) * 0x1.0p-53;
-    }
-
-private:
-    std::mt19937_64 engine_;
-};
+using otfluid::test::Random;
 
 // Counter-clockwise convex hull (Andrew's monotone chain), collinear points dropped.
 std::vector<Vec2> convex_hull(std::vector<Vec2> points) {

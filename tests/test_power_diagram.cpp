@@ -19,6 +19,7 @@
 
 #include "otfluid/error.hpp"
 #include "otfluid/power_diagram.hpp"
+#include "support.hpp"
 
 // Determinism across thread counts needs omp_set_num_threads. The tests are not compiled with -fopenmp
 // (only the library is), so _OPENMP is usually not defined here even though the library runs its loops
@@ -56,18 +57,7 @@ namespace {
 
 constexpr double pi = std::numbers::pi;
 
-// Uniform in [lo, hi) from the raw output of mt19937_64 (whose sequence the standard fixes), so the random
-// inputs are the same with every standard library.
-class Random {
-public:
-    explicit Random(std::uint64_t seed) : engine_(seed) {}
-    double uniform(double lo, double hi) {
-        return lo + (hi - lo) * static_cast<double>(engine_() >> 11) * 0x1.0p-53;
-    }
-
-private:
-    std::mt19937_64 engine_;
-};
+using otfluid::test::Random;
 
 PowerDiagram compute(const std::vector<Vec2>& sites, const std::vector<double>& weights, DiagramBackend backend,
                      std::optional<double> air_weight = std::nullopt, Box box = {}) {
