@@ -7,6 +7,7 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "ot_problem.hpp"
@@ -72,6 +73,31 @@ void project_group_means(Vector& rhs, const std::vector<int>& group, const std::
         if (pinned_group[group[i]]) rhs[static_cast<Eigen::Index>(i)] -= sum[group[i]] / count[group[i]];
 }
 
+// Raises the weight of every empty cell just enough that its site wins a small neighbourhood of itself
+// (docs/math.md, (N7)): w_i = max_j (w_j − |y_i − y_j|²) + m with m = ¼ min_j |y_i − y_j|², so that
+// no neighbour's own site is lost (that needs m < 2 |y_i − y_j|²); with air also w_i ≥ m so its disk has
+// a radius. Cells are raised in index order with the weights already raised: deterministic. O(N) per
+// empty cell, and only a few are empty after a time step.
+void raise_empty_cells(const OtProblem& problem, const PowerDiagram& diagram, std::vector<double>& weights) {
+    const std::size_t n = weights.size();
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!diagram.cells[i].empty()) continue;
+        double best = -std::numeric_limits<double>::infinity();
+        double nearest = std::numeric_limits<double>::infinity();
+        for (std::size_t j = 0; j < n; ++j) {
+            if (j == i) continue;
+            const double d2 = squared_norm(problem.sites[j] - problem.sites[i]);
+            if (d2 <= 0.0) continue;  // a duplicate site cannot be separated by weights
+            best = std::max(best, weights[j] - d2);
+            nearest = std::min(nearest, d2);
+        }
+        if (!std::isfinite(nearest)) continue;
+        const double margin = 0.25 * nearest;
+        weights[i] = std::max(weights[i], best + margin);
+        if (problem.def->free_surface) weights[i] = std::max(weights[i], margin);
+    }
+}
+
 }  // namespace
 
 OtResult solve_newton(const OtProblem& problem, std::vector<double> weights) {
@@ -92,18 +118,24 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights) {
     auto has_empty_cell = [](const PowerDiagram& d) {
         return std::any_of(d.cells.begin(), d.cells.end(), [](const Cell& c) { return c.empty(); });
     };
-    // Newton needs every cell non-empty at the start (its Jacobian row would vanish): fall back to the
+    // Newton needs every cell non-empty at the start (its Jacobian row would vanish). First raise the
+    // weights of the empty cells only, keeping the warm start elsewhere (N7); then fall back to the
     // cold start, then to equal weights (each distinct site lies in its own cell).
     if (has_empty_cell(diagram)) {
         result.start_had_empty_cells = true;
+        for (int attempt = 0; attempt < 3 && has_empty_cell(diagram) && result.evaluations < def.max_evaluations;
+             ++attempt) {
+            raise_empty_cells(problem, diagram, weights);
+            diagram = problem.diagram(weights);
+            ++result.evaluations;
+        }
         std::vector<std::vector<double>> fallbacks{cold_start_weights(problem.targets, def.free_surface)};
         fallbacks.emplace_back(n, def.free_surface ? problem.mean_target / 3.141592653589793 : 0.0);
         for (auto& candidate : fallbacks) {
-            if (result.evaluations >= def.max_evaluations) break;
+            if (!has_empty_cell(diagram) || result.evaluations >= def.max_evaluations) break;
             weights = std::move(candidate);
             diagram = problem.diagram(weights);
             ++result.evaluations;
-            if (!has_empty_cell(diagram)) break;
         }
         if (has_empty_cell(diagram)) {
             std::size_t empty = 0;
