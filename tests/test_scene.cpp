@@ -96,7 +96,10 @@ TEST_CASE("presets: drop first, each parses and makes a simulation of the right 
         REQUIRE(sim.state.positions.size() == n);
         REQUIRE(sim.state.velocities.size() == n);
         REQUIRE(sim.stepper.target_areas.size() == n);
-        CHECK(sim.state.weights.empty());
+        // Relaxed fluids are settled on their OT cells, whose last weights are the warm start of step 0.
+        const bool all_hydrostatic = std::all_of(scene.fluids.begin(), scene.fluids.end(),
+                                                 [](const FluidDef& f) { return f.layout == Layout::hydrostatic; });
+        CHECK(sim.state.weights.empty() == all_hydrostatic);
         for (const Vec2 v : sim.state.velocities) CHECK(v == Vec2{});
         for (const Vec2 p : sim.state.positions) CHECK(scene.box.contains(p));
         double total = 0.0;
@@ -352,6 +355,37 @@ TEST_CASE("layouts are deterministic from the seed", "[scene]") {
     CHECK(same == 0);
 }
 
+namespace {
+bool within(const Shape& shape, Vec2 p, double margin) {
+    if (shape.kind == Shape::Kind::disk) return norm(p - shape.centre) <= shape.radius + margin;
+    return p.x >= shape.rectangle.min.x - margin && p.x <= shape.rectangle.max.x + margin &&
+           p.y >= shape.rectangle.min.y - margin && p.y <= shape.rectangle.max.y + margin;
+}
+}  // namespace
+
+TEST_CASE("relaxed layout: the fluid starts at rest on its OT cells", "[scene]") {
+    // Every relaxed particle sits at (nearly) the centroid of its cell: no spring force at t = 0, so a
+    // drop falls as one body instead of dispersing (it did, before the layout settled on OT cells).
+    for (const char* name : {"drop", "dam-break", "two-drops"}) {
+        INFO("preset " << name);
+        const SceneDef scene = preset_scene(name);
+        const Simulation sim = make_simulation(scene);
+        const OtResult ot = solve_ot(sim.state.positions, sim.stepper.target_areas, sim.stepper.ot, sim.state.weights);
+        REQUIRE(ot.converged());
+        const double h = std::sqrt(sim.stepper.target_areas[0]);
+        double largest = 0.0, mean = 0.0;
+        for (std::size_t i = 0; i < sim.state.positions.size(); ++i) {
+            const double offset = norm(ot.diagram.cells[i].centroid - sim.state.positions[i]);
+            largest = std::max(largest, offset);
+            mean += offset;
+        }
+        mean /= static_cast<double>(sim.state.positions.size());
+        INFO("mean offset " << mean / h << " h, largest " << largest / h << " h");
+        CHECK(mean < 0.02 * h);
+        CHECK(largest < 0.2 * h);
+    }
+}
+
 TEST_CASE("relaxed layout: points inside their shapes and evenly spread", "[scene]") {
     for (const char* name : {"drop", "dam-break", "two-drops"}) {
         INFO("preset " << name);
@@ -361,9 +395,11 @@ TEST_CASE("relaxed layout: points inside their shapes and evenly spread", "[scen
         for (const FluidDef& fluid : scene.fluids) {
             const double h = std::sqrt(fluid.area() / fluid.particles);
             const std::size_t first = i;
+            // Settled on OT cells, the free surface rounds the region's corners and may bulge by up to a
+            // cell: every point lies within one cell size h of its region.
             for (int k = 0; k < fluid.particles; ++k, ++i) {
                 bool inside = false;
-                for (const Shape& shape : fluid.region) inside = inside || shape.contains(sim.state.positions[i]);
+                for (const Shape& shape : fluid.region) inside = inside || within(shape, sim.state.positions[i], h);
                 CHECK(inside);
             }
             // Lloyd iterations leave no two points much closer than a cell size (random points would).

@@ -299,6 +299,38 @@ void validate_scene(const SceneDef& scene) {
     detail::validate_scene(scene, [&](std::string_view) { return where; });
 }
 
+namespace {
+
+// The relaxed layout spreads points within each region with Voronoi cells, but the first step sees OT
+// cells (targets met, disks at the free surface), whose centroids differ: the drop started with twice
+// its resting spring energy, which turned into 0.4 m/s of random motion and dispersed it before it
+// reached the floor. relax_iterations more iterations move each relaxed particle to the centroid of its
+// OT cell, so the fluid starts with every particle at its cell's centroid (no spring force), and the
+// last weights become the warm start of step 0. Hydrostatic particles stay where their layout put them.
+void settle_relaxed_fluids(const SceneDef& scene, Simulation& simulation) {
+    State& state = simulation.state;
+    std::vector<char> movable(state.positions.size(), 0);
+    bool any = false;
+    std::size_t first = 0;
+    for (const FluidDef& fluid : scene.fluids) {
+        const bool relaxed = fluid.layout == Layout::relaxed;
+        std::fill(movable.begin() + static_cast<std::ptrdiff_t>(first),
+                  movable.begin() + static_cast<std::ptrdiff_t>(first + static_cast<std::size_t>(fluid.particles)), relaxed);
+        any = any || relaxed;
+        first += static_cast<std::size_t>(fluid.particles);
+    }
+    if (!any) return;
+    for (int iteration = 0; iteration < scene.relax_iterations; ++iteration) {
+        const OtResult ot = solve_ot(state.positions, simulation.stepper.target_areas, simulation.stepper.ot, state.weights);
+        if (!ot.converged()) break;
+        state.weights = ot.weights;
+        for (std::size_t i = 0; i < state.positions.size(); ++i)
+            if (movable[i]) state.positions[i] = ot.diagram.cells[i].centroid;
+    }
+}
+
+}  // namespace
+
 Simulation make_simulation(const SceneDef& scene) {
     validate_scene(scene);
     std::mt19937_64 random(scene.seed);
@@ -318,7 +350,6 @@ Simulation make_simulation(const SceneDef& scene) {
                                     fluid.area() / static_cast<double>(fluid.particles));
         stepper.densities.push_back(fluid.density);
     }
-    if (scene.perturbation_amplitude != 0.0) detail::apply_perturbation(scene, state.positions);
     state.velocities.assign(state.positions.size(), Vec2{});
 
     stepper.box = scene.box;
@@ -332,6 +363,9 @@ Simulation make_simulation(const SceneDef& scene) {
     stepper.ot.backend = scene.diagram;
     stepper.ot.tolerance = scene.tolerance;
     stepper.ot.max_evaluations = scene.max_evaluations;
+
+    settle_relaxed_fluids(scene, simulation);
+    if (scene.perturbation_amplitude != 0.0) detail::apply_perturbation(scene, state.positions);
     return simulation;
 }
 
