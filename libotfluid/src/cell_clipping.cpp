@@ -7,9 +7,9 @@
 
 namespace otfluid::detail {
 
-LabelledPolygon box_polygon(const Box& box) {
-    return {{box.min, {box.max.x, box.min.y}, box.max, {box.min.x, box.max.y}},
-            {box_edge, box_edge, box_edge, box_edge}};
+void reset_to_box(LabelledPolygon& polygon, const Box& box) {
+    polygon.vertices.assign({box.min, {box.max.x, box.min.y}, box.max, {box.min.x, box.max.y}});
+    polygon.labels.assign(4, box_edge);
 }
 
 void clip_by_bisector(LabelledPolygon& polygon, LabelledPolygon& scratch, Vec2 site_i, double weight_i, Vec2 site_j,
@@ -88,7 +88,8 @@ CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight,
         }
     } else {
         const double radius = std::sqrt(std::max(weight - *air_weight, 0.0));
-        const DiskIntersection clipped = intersect_polygon_disk(polygon.vertices, site, radius);
+        thread_local DiskIntersection clipped;
+        detail::intersect_polygon_disk(polygon.vertices, site, radius, clipped);
         if (!(clipped.moments.area > 0.0)) return result;
         cell.area = clipped.moments.area;
         cell.first_moment = clipped.moments.first_moment;

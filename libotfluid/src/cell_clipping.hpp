@@ -20,7 +20,8 @@ struct LabelledPolygon {
     bool empty() const { return vertices.size() < 3; }
 };
 
-LabelledPolygon box_polygon(const Box& box);
+// Makes `polygon` the box again, reusing its memory (this runs once per cell per diagram).
+void reset_to_box(LabelledPolygon& polygon, const Box& box);
 
 // Keeps the part of `polygon` where site i's power is no larger than site j's (docs/math.md, eq. (P3)):
 //   2 (x − y_i)·(y_j − y_i) − |y_j − y_i|² − (w_i − w_j) ≤ 0.

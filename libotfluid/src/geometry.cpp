@@ -90,9 +90,17 @@ Vec2 polygon_centroid(std::span<const Vec2> polygon) {
 
 DiskIntersection intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 centre, double radius) {
     DiskIntersection out;
+    detail::intersect_polygon_disk(polygon, centre, radius, out);
+    return out;
+}
+
+void detail::intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 centre, double radius, DiskIntersection& out) {
     const std::size_t n = polygon.size();
+    out.moments = Moments{};
+    out.arc_length = 0.0;
+    out.boundary.clear();
     out.edge_length.assign(n, 0.0);
-    if (n < 3 || !(radius > 0.0)) return out;
+    if (n < 3 || !(radius > 0.0)) return;
 
     // Scratch kept per thread: this runs once per cell per diagram, and allocation showed in profiles.
     thread_local std::vector<Vec2> u;
@@ -116,7 +124,7 @@ DiskIntersection intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 cent
         }
         m.first_moment += m.area * centre;
         out.moments = m;
-        return out;
+        return;
     }
 
     // Each edge's part inside the disk, from a to b, and whether it enters / leaves the disk there (G4).
@@ -177,7 +185,7 @@ DiskIntersection intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 cent
         }
         m.first_moment += m.area * centre;
         out.moments = m;
-        return out;
+        return;
     }
 
     // The crossings appear on the circle in the same counter-clockwise order as along the boundary, so
@@ -228,7 +236,7 @@ DiskIntersection intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 cent
         out.moments = Moments{};
         out.boundary.clear();
     }
-    return out;
+    return;
 }
 
 }  // namespace otfluid

@@ -77,7 +77,7 @@ PowerDiagram compute_power_diagram_cgal(std::span<const Vec2> sites, std::span<c
             }
             // Ascending neighbour order: the same clipping sequence as the baseline backend.
             std::sort(neighbours.begin() + row_start[i], neighbours.begin() + row_start[i + 1]);
-            polygon = box_polygon(def.box);
+            reset_to_box(polygon, def.box);
             for (int k = row_start[i]; k < row_start[i + 1] && !polygon.empty(); ++k) {
                 const int j = neighbours[k];
                 clip_by_bisector(polygon, scratch, sites[i], weights[i], sites[j], weights[j], j);

@@ -15,7 +15,7 @@ PowerDiagram compute_power_diagram_clipper(std::span<const Vec2> sites, std::spa
         LabelledPolygon polygon, scratch;
 #pragma omp for schedule(dynamic, 16)
         for (int i = 0; i < n; ++i) {
-            polygon = box_polygon(def.box);
+            reset_to_box(polygon, def.box);
             for (int j = 0; j < n && !polygon.empty(); ++j)
                 if (j != i) clip_by_bisector(polygon, scratch, sites[i], weights[i], sites[j], weights[j], j);
             results[i] = finish_cell(polygon, sites[i], weights[i], def.air_weight, def.keep_boundaries);

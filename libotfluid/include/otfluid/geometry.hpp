@@ -78,4 +78,9 @@ struct DiskIntersection {
 // tangency, vertices on the circle, radius 0 (empty), and no intersection at all.
 DiskIntersection intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 centre, double radius);
 
+namespace detail {
+// The same, into `out`, reusing its memory: the power-diagram backends call it once per cell per diagram.
+void intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 centre, double radius, DiskIntersection& out);
+}  // namespace detail
+
 }  // namespace otfluid
