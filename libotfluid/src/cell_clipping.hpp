@@ -12,6 +12,11 @@
 
 namespace otfluid::detail {
 
+// Below this many cells of work a parallel region costs more than it saves: 15% faster at N = 1000 on
+// an idle machine, but with OpenMP's default spinning, 4x slower (23 s against 6 s for the default scene)
+// when another process competes for the two cores — as under `ctest --parallel 2`.
+inline constexpr int parallel_min_cells = 4096;
+
 // Vertex k and the label of the edge from vertex k to vertex k+1 (neighbour index or box_edge).
 struct LabelledPolygon {
     std::vector<Vec2> vertices;

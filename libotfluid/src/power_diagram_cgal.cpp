@@ -66,7 +66,7 @@ PowerDiagram compute_power_diagram_cgal(std::span<const Vec2> sites, std::span<c
     }
 
     std::vector<CellResult> results(sites.size());
-#pragma omp parallel
+#pragma omp parallel if (n >= parallel_min_cells)
     {
         LabelledPolygon polygon, scratch;
 #pragma omp for schedule(static)

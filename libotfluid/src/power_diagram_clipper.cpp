@@ -10,7 +10,7 @@ PowerDiagram compute_power_diagram_clipper(std::span<const Vec2> sites, std::spa
                                            const DiagramDef& def) {
     const int n = static_cast<int>(sites.size());
     std::vector<CellResult> results(sites.size());
-#pragma omp parallel
+#pragma omp parallel if (n >= 64)  // O(N) work per cell: worth threads early
     {
         LabelledPolygon polygon, scratch;
 #pragma omp for schedule(dynamic, 16)
