@@ -19,30 +19,9 @@
 
 #include "otfluid/error.hpp"
 #include "otfluid/power_diagram.hpp"
+#include "otfluid/threads.hpp"
 #include "support.hpp"
 
-// Determinism across thread counts needs omp_set_num_threads. The tests are not compiled with -fopenmp
-// (only the library is), so _OPENMP is usually not defined here even though the library runs its loops
-// under OpenMP and links libgomp; on ELF platforms a weak declaration finds the runtime's function when
-// it is linked and stays null when it is not (OTFLUID_USE_OPENMP=OFF), and the test then says so.
-#if defined(_OPENMP)
-#include <omp.h>
-namespace {
-bool have_omp() { return true; }
-}  // namespace
-#elif defined(__GNUC__) && defined(__ELF__)
-extern "C" void omp_set_num_threads(int) __attribute__((weak));
-extern "C" int omp_get_max_threads() __attribute__((weak));
-namespace {
-bool have_omp() { return omp_set_num_threads != nullptr && omp_get_max_threads != nullptr; }
-}  // namespace
-#else
-namespace {
-bool have_omp() { return false; }
-void omp_set_num_threads(int) {}
-int omp_get_max_threads() { return 1; }
-}  // namespace
-#endif
 
 using otfluid::Box;
 using otfluid::Cell;
@@ -736,30 +715,27 @@ TEST_CASE("bad input: an otfluid::Error naming the index and the value", "[diagr
 }
 
 TEST_CASE("determinism: the diagram is bitwise identical with 1 and 2 threads", "[diagram]") {
-    if (!have_omp()) {
-        WARN("OpenMP runtime not linked into the tests: thread-count determinism not checked");
-        return;
-    }
-    const int n = 1500;
-    Random random(9);
-    std::vector<Vec2> sites(n);
-    std::vector<double> weights(n);
-    for (int i = 0; i < n; ++i) {
-        sites[static_cast<std::size_t>(i)] = {random.uniform(0.0, 1.0), random.uniform(0.0, 1.0)};
-        weights[static_cast<std::size_t>(i)] = random.uniform(0.0, 1.0 / n);
-    }
-    const int saved = omp_get_max_threads();
+    // Large enough for both backends to run their parallel loops (CGAL: from parallel_min_cells = 4096).
+    const int saved = otfluid::thread_count();
     for (const DiagramBackend backend : both_backends) {
+        const int n = backend == DiagramBackend::cgal ? 6000 : 1500;
+        Random random(9);
+        std::vector<Vec2> sites(n);
+        std::vector<double> weights(n);
+        for (int i = 0; i < n; ++i) {
+            sites[static_cast<std::size_t>(i)] = {random.uniform(0.0, 1.0), random.uniform(0.0, 1.0)};
+            weights[static_cast<std::size_t>(i)] = random.uniform(0.0, 1.0 / n);
+        }
         for (const std::optional<double> air : {std::optional<double>{}, std::optional<double>{-0.3 / n}}) {
             INFO(otfluid::to_string(backend) << (air ? ", with air" : ", without air"));
-            omp_set_num_threads(1);
+            otfluid::set_thread_count(1);
             const std::string one = bits_of(compute(sites, weights, backend, air));
-            omp_set_num_threads(2);
+            otfluid::set_thread_count(2);
             const std::string two = bits_of(compute(sites, weights, backend, air));
             CHECK(one == two);
         }
     }
-    omp_set_num_threads(saved);
+    otfluid::set_thread_count(saved);
 }
 
 TEST_CASE("keep_boundaries = false changes nothing but the boundaries", "[diagram]") {

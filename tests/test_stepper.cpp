@@ -122,13 +122,14 @@ TEST_CASE("a step far above the stability limit fails with a reason and keeps a 
 }
 
 TEST_CASE("the same run gives bitwise the same state with 1 and 2 threads", "[stepper]") {
-    const std::vector<std::string> small{"fluid.0.particles=300"};
-    const Simulation sim = make_simulation(preset_scene("dam-break", small));
+    // 5000 particles: above the size where the diagram runs its parallel loop.
+    const std::vector<std::string> large{"fluid.0.particles=5000", "initial.relax_iterations=2"};
+    const Simulation sim = make_simulation(preset_scene("dam-break", large));
     const int default_threads = thread_count();
     auto run = [&](int threads) {
         set_thread_count(threads);
         Stepper s(sim.stepper, sim.state);
-        for (int k = 0; k < 10; ++k) REQUIRE(s.step().ok());
+        for (int k = 0; k < 4; ++k) REQUIRE(s.step().ok());
         return s.state();
     };
     const State one = run(1);
