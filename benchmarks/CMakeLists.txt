@@ -1,1 +1,23 @@
-# benchmarks: added with the solver benchmarks
+# The benchmarks (docs/benchmarks.md; run them all with benchmarks/run_benchmarks.sh):
+#   otfluid-bench-diagram   Google Benchmark: one power diagram, CGAL against the clipper baseline
+#   otfluid-bench-solvers   a plain program writing CSV: solver error against evaluations and time, the
+#                           performance goals, and warm-started solves inside a dam-break simulation
+# They share the tests' reproducible inputs (tests/support.hpp).
+find_package(CLI11 2 REQUIRED)
+find_package(benchmark QUIET)
+
+if(benchmark_FOUND)
+  add_executable(otfluid-bench-diagram bench_diagram.cpp)
+  target_link_libraries(otfluid-bench-diagram PRIVATE otfluid::otfluid benchmark::benchmark)
+  target_include_directories(otfluid-bench-diagram PRIVATE "${PROJECT_SOURCE_DIR}/tests")
+  target_compile_options(otfluid-bench-diagram PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
+else()
+  message(STATUS "Google Benchmark not found: otfluid-bench-diagram is not built")
+endif()
+
+add_executable(otfluid-bench-solvers bench_solvers.cpp)
+# Eigen: the goal command's time split and newton-floor solve the Newton system outside the library,
+# with the same Eigen classes as libotfluid/src/ot_newton.cpp.
+target_link_libraries(otfluid-bench-solvers PRIVATE otfluid::otfluid CLI11::CLI11 Eigen3::Eigen)
+target_include_directories(otfluid-bench-solvers PRIVATE "${PROJECT_SOURCE_DIR}/tests")
+target_compile_options(otfluid-bench-solvers PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)

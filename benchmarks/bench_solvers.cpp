@@ -1,0 +1,615 @@
+// otfluid-bench-solvers: how fast the OT solvers reach each tolerance, the performance goals, and the
+// warm-started solves inside a simulation. Writes CSV (docs/benchmarks.md explains every column).
+//
+//   otfluid-bench-solvers convergence --method newton --n 10000 --start cold --out conv.csv --history hist.csv
+//   otfluid-bench-solvers goal --n 100000 --tolerance 1e-6 --tolerance 1e-8 --out goals.csv
+//   otfluid-bench-solvers simulation --particles 10000 --steps 100 --tolerance 1e-8 --out steps.csv
+//   otfluid-bench-solvers newton-floor --n 100000 --out floor.csv
+//
+// Timing. OtResult gives the time of a whole solve, not of each evaluation. `convergence` therefore
+// runs one solve to the finest tolerance (its error history gives the evaluations to every tolerance)
+// and then, in --timing per-tolerance mode (the default), one more solve *per tolerance reached*, with
+// that tolerance: its evaluations and seconds are measured, not derived. In --timing proportional mode
+// (used for L-BFGS at N = 10⁵, where reruns would cost minutes) the seconds to a tolerance are the full
+// run's seconds times the fraction of its evaluations used by then. The history file always uses the
+// proportional attribution: it is what the charts draw, and the per-tolerance rows check it. A wall-time
+// cap (--time-cap) becomes an evaluation cap, OtDef having no clock.
+//
+// Evaluations of a Newton history entry. error_history has one entry per accepted Newton step, but a
+// step may cost several diagrams (the damping halves α). The line search starts at min(1, 2 α_prev) and
+// halves, so step k cost log2(start_k / α_k) + 1 diagrams: the count is rebuilt exactly from
+// step_sizes and checked against OtResult::evaluations.
+//
+// Every input is seeded (tests/support.hpp), so reruns see the same problems.
+#include <sys/resource.h>
+
+#include <CLI/CLI.hpp>
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <numeric>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "otfluid/error.hpp"
+#include "otfluid/ot_solver.hpp"
+#include "otfluid/scene.hpp"
+#include "otfluid/stepper.hpp"
+#include "otfluid/threads.hpp"
+#include "support.hpp"
+
+namespace {
+
+using namespace otfluid;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// Peak resident set of this process so far, in MiB (Linux reports ru_maxrss in KiB).
+double peak_rss_mib() {
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    return static_cast<double>(usage.ru_maxrss) / 1024.0;
+}
+
+std::string number(double value) {
+    char text[40];
+    std::snprintf(text, sizeof text, "%.6g", value);
+    return text;
+}
+
+std::string csv_text(std::string text) {
+    std::replace(text.begin(), text.end(), '"', '\'');
+    return "\"" + text + "\"";
+}
+
+// Appends rows to a CSV file (or stdout for "-"), writing the header only into a new or empty file.
+class CsvOut {
+public:
+    CsvOut(const std::string& path, const std::string& header) {
+        if (path == "-") {
+            std::cout << header << "\n";
+            return;
+        }
+        const bool fresh = !std::filesystem::is_regular_file(path) || std::filesystem::file_size(path) == 0;
+        file_.emplace(path, std::ios::app);
+        if (!*file_) throw Error("cannot open " + path + " for writing");
+        if (fresh) *file_ << header << "\n";
+    }
+    void row(const std::vector<std::string>& fields) {
+        std::ostream& out = file_ ? static_cast<std::ostream&>(*file_) : std::cout;
+        for (std::size_t k = 0; k < fields.size(); ++k) out << (k ? "," : "") << fields[k];
+        out << "\n";
+        out.flush();
+    }
+
+private:
+    std::optional<std::ofstream> file_;
+};
+
+// ---------------------------------------------------------------------------------------------------
+// Problems
+
+struct Problem {
+    std::vector<Vec2> sites;
+    std::vector<double> targets;
+    std::vector<double> initial_weights;  // empty: the solver's cold start
+    bool free_surface = false;
+};
+
+std::vector<double> uniform_targets(std::size_t n, double total) {
+    return std::vector<double>(n, total / static_cast<double>(n));
+}
+
+// Moves every site by `fraction` of the mean spacing sqrt(|box| / N) in a random direction (seeded),
+// mirrored back into the unit box at the walls.
+void perturb(std::vector<Vec2>& sites, double fraction, std::uint64_t seed) {
+    test::Random random(seed);
+    const double step = fraction * std::sqrt(1.0 / static_cast<double>(sites.size()));
+    for (Vec2& p : sites) {
+        const double angle = random.uniform(0.0, 6.283185307179586);
+        p += step * Vec2{std::cos(angle), std::sin(angle)};
+        if (p.x < 0.0) p.x = -p.x;
+        if (p.x > 1.0) p.x = 2.0 - p.x;
+        if (p.y < 0.0) p.y = -p.y;
+        if (p.y > 1.0) p.y = 2.0 - p.y;
+    }
+}
+
+// cold:        uniform random sites, uniform targets, no air, the solver's cold start
+// cold-air:    the same sites with a free surface, fluid volume 0.5
+// warm-grid:   a jittered k × k grid (k = round(sqrt(N))) solved to 1e-9 by Newton, then every site moved
+//              by 1% of the mean spacing and solved again from the previous weights
+// warm-random: the same on uniform random sites
+Problem make_problem(const std::string& start, std::size_t n) {
+    Problem p;
+    if (start == "cold" || start == "cold-air") {
+        p.sites = test::random_sites(n, 1000 + n);
+        p.free_surface = start == "cold-air";
+        p.targets = uniform_targets(n, p.free_surface ? 0.5 : 1.0);
+        return p;
+    }
+    if (start != "warm-grid" && start != "warm-random") throw Error("unknown start " + start);
+    if (start == "warm-grid") {
+        const auto k = static_cast<std::size_t>(std::lround(std::sqrt(static_cast<double>(n))));
+        p.sites = test::jittered_grid(k, 2000 + n);
+    } else {
+        p.sites = test::random_sites(n, 1000 + n);
+    }
+    p.targets = uniform_targets(p.sites.size(), 1.0);
+    // 1e-9, not 1e-10: at N = 10⁵ Newton's damping stalls at ~2.5e-10 (docs/benchmarks.md).
+    OtDef def;
+    def.tolerance = 1e-9;
+    def.max_evaluations = 500;
+    const OtResult first = solve_ot(p.sites, p.targets, def);
+    if (!first.converged())
+        throw Error("warm start: the preliminary solve did not converge: " + std::string(to_string(first.status)) +
+                    " " + first.reason);
+    p.initial_weights = first.weights;
+    perturb(p.sites, 0.01, 3000 + n);
+    return p;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// convergence
+
+// Diagrams built up to and including each error_history entry (see the file comment).
+std::vector<int> evaluations_per_entry(const OtResult& r, OtMethod method, bool& consistent) {
+    std::vector<int> count(r.error_history.size());
+    consistent = true;
+    if (method == OtMethod::lbfgs) {
+        std::iota(count.begin(), count.end(), 1);
+        consistent = static_cast<int>(count.size()) == r.evaluations;
+        return count;
+    }
+    if (count.empty()) return count;
+    int total = 1;  // the diagram at the starting weights
+    if (r.start_had_empty_cells) consistent = false;  // the repairs and fallbacks cost 1-5 more: unknown
+    count[0] = total;
+    double last_alpha = 1.0;
+    for (std::size_t k = 0; k < r.step_sizes.size() && k + 1 < count.size(); ++k) {
+        const double start = std::min(1.0, 2.0 * last_alpha);
+        total += static_cast<int>(std::lround(std::log2(start / r.step_sizes[k]))) + 1;
+        count[k + 1] = total;
+        last_alpha = r.step_sizes[k];
+    }
+    // A start with empty cells costs more diagrams before the first entry (up to three repairs of the
+    // empty cells, then the fallback starts): when the solve converged the difference is known, and
+    // every count is shifted by it.
+    if (r.converged() && r.start_had_empty_cells && total < r.evaluations) {
+        const int offset = r.evaluations - total;
+        for (int& c : count) c += offset;
+        total += offset;
+        consistent = true;
+    }
+    if (r.converged() && total != r.evaluations) consistent = false;
+    if (!r.converged() && total > r.evaluations) consistent = false;
+    return count;
+}
+
+OtDef make_def(OtMethod method, bool free_surface, double tolerance, int max_evaluations) {
+    OtDef def;
+    def.method = method;
+    def.free_surface = free_surface;
+    def.tolerance = tolerance;
+    def.max_evaluations = max_evaluations;
+    return def;
+}
+
+struct ConvergenceOptions {
+    std::string method = "newton";
+    std::size_t n = 1000;
+    std::string start = "cold";
+    std::string timing = "per-tolerance";
+    int max_evaluations = 500;
+    double time_cap = 0.0;  // seconds; > 0: max_evaluations lowered to fit (L-BFGS)
+    double rerun_budget = 0.0;  // seconds; > 0: a per-tolerance rerun expected to take longer is not run
+                                // and its row is attributed proportionally instead
+    std::vector<double> tolerances{1e-2, 1e-4, 1e-6, 1e-8, 1e-10};
+    std::string out = "-";
+    std::string history;
+};
+
+int run_convergence(const ConvergenceOptions& o) {
+    const OtMethod method = parse_ot_method(o.method);
+    if (o.timing != "per-tolerance" && o.timing != "proportional") throw Error("--timing: per-tolerance or proportional");
+    const Problem p = make_problem(o.start, o.n);
+    const double finest = *std::min_element(o.tolerances.begin(), o.tolerances.end());
+
+    // A wall-time cap becomes an evaluation cap: OtDef has no clock, so one diagram at the starting
+    // weights is timed and the cap is what fits in time_cap with 15% to spare for the optimiser itself.
+    int max_evaluations = o.max_evaluations;
+    double diagram_seconds = 0.0;
+    std::size_t start_empty_cells = 0;
+    {
+        DiagramDef d;
+        d.keep_boundaries = false;
+        if (p.free_surface) d.air_weight = 0.0;
+        const std::vector<double> w =
+            p.initial_weights.empty() ? cold_start_weights(p.targets, p.free_surface) : p.initial_weights;
+        const auto start = Clock::now();
+        const PowerDiagram diagram = compute_power_diagram(p.sites, w, d);
+        diagram_seconds = seconds_since(start);
+        start_empty_cells = static_cast<std::size_t>(
+            std::count_if(diagram.cells.begin(), diagram.cells.end(), [](const Cell& cell) { return cell.empty(); }));
+        if (o.time_cap > 0.0)
+            max_evaluations = std::max(1, std::min(max_evaluations, static_cast<int>(o.time_cap / (1.15 * diagram_seconds))));
+    }
+
+    const OtResult full = solve_ot(p.sites, p.targets, make_def(method, p.free_surface, finest, max_evaluations), p.initial_weights);
+    bool consistent = true;
+    std::vector<int> evaluations = evaluations_per_entry(full, method, consistent);
+    // A Newton run that started with empty cells and did not converge leaves the cost of its repair
+    // attempts unknown (see evaluations_per_entry); a measured rerun to a coarser tolerance tells it.
+    std::optional<int> learnt_offset;
+    std::string evaluations_offset_note;
+    std::cerr << "convergence " << o.method << " N=" << p.sites.size() << " " << o.start << ": "
+              << to_string(full.status) << ", " << full.evaluations << " evaluations, " << number(full.seconds)
+              << " s, error " << number(full.max_relative_area_error)
+              << (start_empty_cells ? ", " + std::to_string(start_empty_cells) + " empty cells at the start" : "") << (full.reason.empty() ? "" : " (" + full.reason + ")")
+              << "\n";
+
+    CsvOut out(o.out,
+               "method,start,n,tolerance,reached,evaluations,seconds,timing,status,reason,final_error,"
+               "run_evaluations,run_seconds,max_evaluations,diagram_seconds,threads,history_consistent,start_empty_cells");
+    for (const double tolerance : o.tolerances) {
+        std::size_t entry = 0;
+        while (entry < full.error_history.size() && full.error_history[entry] > tolerance) ++entry;
+        const bool reached = entry < full.error_history.size();
+        std::string evals, seconds, timing, status = std::string(to_string(full.status)), reason = full.reason;
+        double final_error = full.max_relative_area_error;
+        if (reached) {
+            const double estimate = static_cast<double>(evaluations[entry]) /
+                                     static_cast<double>(std::max(1, full.evaluations)) * full.seconds;
+            const bool rerun = o.timing == "per-tolerance" && tolerance != finest &&
+                               !(o.rerun_budget > 0.0 && estimate > o.rerun_budget);
+            if (!rerun) {
+                evals = std::to_string(evaluations[entry]);
+                const double fraction = static_cast<double>(evaluations[entry]) / static_cast<double>(std::max(1, full.evaluations));
+                seconds = number(fraction * full.seconds);
+                // The finest tolerance's run is the full run itself when it converged there.
+                timing = tolerance == finest && o.timing == "per-tolerance" && full.converged() ? "measured" : "proportional";
+                if (tolerance > finest || full.converged()) status = "converged", reason.clear();
+                final_error = full.error_history[entry];
+            } else {
+                const OtResult r = solve_ot(p.sites, p.targets, make_def(method, p.free_surface, tolerance, max_evaluations),
+                                            p.initial_weights);
+                evals = std::to_string(r.evaluations);
+                seconds = number(r.seconds);
+                timing = "measured";
+                status = std::string(to_string(r.status));
+                reason = r.reason;
+                final_error = r.max_relative_area_error;
+                if (!consistent && !learnt_offset && r.converged()) {
+                    learnt_offset = r.evaluations - evaluations[entry];
+                    evaluations_offset_note = " (repair cost learnt from the rerun to " + number(tolerance) + ")";
+                }
+            }
+        } else {
+            timing = "not_reached";
+        }
+        out.row({o.method, o.start, std::to_string(p.sites.size()), number(tolerance), reached ? "1" : "0", evals, seconds,
+                 timing, status, csv_text(reason), number(final_error), std::to_string(full.evaluations),
+                 number(full.seconds), std::to_string(max_evaluations), number(diagram_seconds),
+                 std::to_string(thread_count()), consistent ? "1" : "0", std::to_string(start_empty_cells)});
+    }
+    if (learnt_offset && *learnt_offset > 0) {
+        for (int& e : evaluations) e += *learnt_offset;
+        std::cerr << "  history shifted by " << *learnt_offset << " evaluations" << evaluations_offset_note << "\n";
+    }
+
+    if (!o.history.empty()) {  // after the reruns: they may have fixed the evaluation counts
+        CsvOut history(o.history, "method,start,n,entry,evaluations,seconds_proportional,error,step_size");
+        for (std::size_t k = 0; k < full.error_history.size(); ++k) {
+            const double fraction = static_cast<double>(evaluations[k]) / static_cast<double>(std::max(1, full.evaluations));
+            const std::string alpha = method == OtMethod::newton && k > 0 ? number(full.step_sizes[k - 1]) : "";
+            history.row({o.method, o.start, std::to_string(p.sites.size()), std::to_string(k), std::to_string(evaluations[k]),
+                         number(fraction * full.seconds), number(full.error_history[k]), alpha});
+        }
+    }
+
+    return 0;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// goal: Newton cold start on uniform random sites without air, one solve per tolerance, in this process
+
+struct GoalOptions {
+    std::size_t n = 10000;
+    std::vector<double> tolerances{1e-6};
+    std::string linear_solver = "cholesky";
+    int max_evaluations = 500;
+    std::string out = "-";
+    std::string split;          // CSV: where one Newton iteration's time goes, at the solution
+    bool split_cg = false;      // include the conjugate-gradient solve in the split (slow at N ≥ 10⁵)
+};
+
+// Where a Newton iteration's time goes, measured outside the solver at the converged weights: one
+// diagram, the Jacobian (area_jacobian + Eigen assembly, one weight pinned as the solver does without
+// air: a single connected group), Eigen's SimplicialLDLT (AMD ordering + symbolic analysis, numeric
+// factorisation, solve) and optionally the incomplete-Cholesky conjugate gradient at tolerance 1e-6.
+// The same Eigen classes and settings as libotfluid/src/ot_newton.cpp; the sum
+// evaluations · diagram + iterations · (jacobian + ldlt) should come close to the solve's seconds.
+void write_split(const GoalOptions& o, const Problem& p, const OtResult& r) {
+    using SparseMatrix = Eigen::SparseMatrix<double>;
+    const auto n = static_cast<Eigen::Index>(p.sites.size());
+    DiagramDef d;
+    d.keep_boundaries = false;
+    auto start = Clock::now();
+    const PowerDiagram diagram = compute_power_diagram(p.sites, r.weights, d);
+    const double diagram_s = seconds_since(start);
+
+    start = Clock::now();
+    const std::vector<JacobianEntry> entries = area_jacobian(diagram, p.sites, r.weights, false);
+    std::vector<Eigen::Triplet<double>> triplets;
+    triplets.reserve(entries.size());
+    for (const JacobianEntry& e : entries)
+        if (e.row != 0 && e.col != 0) triplets.emplace_back(e.row, e.col, e.value);
+    triplets.emplace_back(0, 0, 1.0);
+    SparseMatrix jacobian(n, n);
+    jacobian.setFromTriplets(triplets.begin(), triplets.end());
+    Eigen::VectorXd rhs(n);
+    for (Eigen::Index i = 0; i < n; ++i) rhs[i] = (i == 0) ? 0.0 : 1e-3 * std::sin(static_cast<double>(i));
+    const double jacobian_s = seconds_since(start);
+
+    Eigen::SimplicialLDLT<SparseMatrix> ldlt;
+    start = Clock::now();
+    ldlt.analyzePattern(jacobian);
+    const double analyze_s = seconds_since(start);
+    start = Clock::now();
+    ldlt.factorize(jacobian);
+    const double factorize_s = seconds_since(start);
+    start = Clock::now();
+    const Eigen::VectorXd x = ldlt.solve(rhs);
+    const double ldlt_solve_s = seconds_since(start);
+    const auto factor_nonzeros = static_cast<double>(ldlt.matrixL().nestedExpression().nonZeros());
+    const double peak_after_ldlt = peak_rss_mib();
+
+    std::string cg_s, cg_iterations, cg_info;
+    if (o.split_cg) {
+        Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower | Eigen::Upper, Eigen::IncompleteCholesky<double>> cg;
+        cg.setTolerance(1e-6);
+        cg.setMaxIterations(std::max<Eigen::Index>(1000, n));
+        start = Clock::now();
+        cg.compute(jacobian);
+        const double cg_compute_s = seconds_since(start);
+        start = Clock::now();
+        const Eigen::VectorXd y = cg.solve(rhs);
+        cg_s = number(cg_compute_s) + "+" + number(seconds_since(start));
+        cg_iterations = std::to_string(cg.iterations());
+        cg_info = cg.info() == Eigen::Success ? "success" : "no_convergence";
+    }
+    CsvOut out(o.split, "n,diagram_s,jacobian_s,ldlt_analyze_s,ldlt_factorize_s,ldlt_solve_s,matrix_nonzeros,"
+                        "factor_nonzeros,peak_rss_after_ldlt_mib,cg_compute_plus_solve_s,cg_iterations,cg_info,"
+                        "solve_evaluations,solve_iterations,solve_seconds,threads");
+    out.row({std::to_string(n), number(diagram_s), number(jacobian_s), number(analyze_s), number(factorize_s),
+             number(ldlt_solve_s), number(static_cast<double>(jacobian.nonZeros())), number(factor_nonzeros),
+             number(peak_after_ldlt), cg_s, cg_iterations, cg_info, std::to_string(r.evaluations),
+             std::to_string(r.iterations), number(r.seconds), std::to_string(thread_count())});
+    std::cerr << "split N=" << n << ": diagram " << number(diagram_s) << " s, jacobian " << number(jacobian_s)
+              << " s, LDLT analyse " << number(analyze_s) << " s + factorise " << number(factorize_s) << " s ("
+              << number(factor_nonzeros) << " nonzeros in L)" << (cg_s.empty() ? "" : ", CG " + cg_s + " s, " + cg_iterations + " iterations") << "\n";
+}
+
+int run_goal(const GoalOptions& o) {
+    const Problem p = make_problem("cold", o.n);
+    CsvOut out(o.out, "n,linear_solver,tolerance,status,reason,evaluations,iterations,seconds,final_error,"
+                      "peak_rss_mib,threads");
+    for (const double tolerance : o.tolerances) {
+        OtDef def = make_def(OtMethod::newton, false, tolerance, o.max_evaluations);
+        if (o.linear_solver == "cholesky") def.linear_solver = NewtonLinearSolver::cholesky;
+        else if (o.linear_solver == "conjugate_gradient") def.linear_solver = NewtonLinearSolver::conjugate_gradient;
+        else throw Error("--linear-solver: cholesky or conjugate_gradient");
+        const OtResult r = solve_ot(p.sites, p.targets, def);
+        std::cerr << "goal N=" << o.n << " " << o.linear_solver << " tol " << number(tolerance) << ": " << to_string(r.status)
+                  << ", " << r.evaluations << " evaluations, " << number(r.seconds) << " s, peak "
+                  << number(peak_rss_mib()) << " MiB" << (r.reason.empty() ? "" : " (" + r.reason + ")") << "\n";
+        out.row({std::to_string(o.n), o.linear_solver, number(tolerance), std::string(to_string(r.status)), csv_text(r.reason),
+                 std::to_string(r.evaluations), std::to_string(r.iterations), number(r.seconds),
+                 number(r.max_relative_area_error), number(peak_rss_mib()), std::to_string(thread_count())});
+        if (!o.split.empty() && tolerance == o.tolerances.back() && !r.weights.empty()) write_split(o, p, r);
+    }
+    return 0;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// newton-floor: why Newton stops above 1e-10 at large N. Without air, solve_ot rescales the targets so
+// that their floating-point sum, added in index order, equals the box area. Adding N equal values in
+// order carries a systematic rounding error (1e5 × 1e-5 sums to 1 − 1.9e-12), so the rescaled targets
+// really sum to |box|·(1 + b) with b ~ 1e-12, which the cells, tiling the box, can never match: every
+// cell keeps on average a relative error −b, and the relative ℓ2 error that the damping test uses has a
+// floor sqrt(N)·|b|. This command measures b (the sum in long double), then one full Newton step from
+// the converged weights computed outside the solver as it does (same Jacobian, one weight pinned,
+// residual mean projected out, SimplicialLDLT), and both norms before and after it, against the
+// rescaled targets the solver uses: a step is accepted only if ℓ2 falls by the factor 1 − α/2.
+
+struct FloorOptions {
+    std::size_t n = 100000;
+    double tolerance = 1e-10;
+    std::string out = "-";
+};
+
+int run_newton_floor(const FloorOptions& o) {
+    using SparseMatrix = Eigen::SparseMatrix<double>;
+    const Problem p = make_problem("cold", o.n);
+    const auto n = static_cast<Eigen::Index>(p.sites.size());
+    // The solver's rescaling (libotfluid/src/ot_solver.cpp, make_problem): total in index order.
+    double total = 0.0;
+    for (double t : p.targets) total += t;
+    std::vector<double> targets(p.targets);
+    for (double& t : targets) t *= 1.0 / total;
+    long double exact = 0.0L;
+    for (double t : targets) exact += static_cast<long double>(t);
+    const double bias = static_cast<double>(exact - 1.0L);  // unit box
+
+    const OtResult r = solve_ot(p.sites, p.targets, make_def(OtMethod::newton, false, o.tolerance, 200));
+    struct Norms {
+        double max = 0.0, l2 = 0.0;
+    };
+    auto norms = [&](const PowerDiagram& d) {
+        Norms m;
+        for (Eigen::Index i = 0; i < n; ++i) {
+            const double e = (d.cells[i].area - targets[i]) / targets[i];
+            m.max = std::max(m.max, std::abs(e));
+            m.l2 += e * e;
+        }
+        m.l2 = std::sqrt(m.l2);
+        return m;
+    };
+    DiagramDef d;
+    d.keep_boundaries = false;
+    const PowerDiagram before = compute_power_diagram(p.sites, r.weights, d);
+    const Norms a = norms(before);
+
+    const std::vector<JacobianEntry> entries = area_jacobian(before, p.sites, r.weights, false);
+    std::vector<Eigen::Triplet<double>> triplets;
+    for (const JacobianEntry& e : entries)
+        if (e.row != 0 && e.col != 0) triplets.emplace_back(e.row, e.col, e.value);
+    triplets.emplace_back(0, 0, 1.0);
+    SparseMatrix jacobian(n, n);
+    jacobian.setFromTriplets(triplets.begin(), triplets.end());
+    Eigen::VectorXd rhs(n);
+    double mean = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) mean += (rhs[i] = targets[i] - before.cells[i].area) / static_cast<double>(n);
+    for (Eigen::Index i = 0; i < n; ++i) rhs[i] -= mean;
+    rhs[0] = 0.0;
+    const Eigen::SimplicialLDLT<SparseMatrix> ldlt(jacobian);
+    const Eigen::VectorXd step = ldlt.solve(rhs);
+    std::vector<double> trial(r.weights);
+    for (Eigen::Index i = 0; i < n; ++i) trial[i] += step[i];
+    const Norms b = norms(compute_power_diagram(p.sites, trial, d));
+
+    CsvOut out(o.out, "n,solve_tolerance,solve_status,solve_evaluations,solve_reason,target_sum_bias,l2_floor,"
+                      "max_before,l2_before,max_after_full_step,l2_after_full_step,l2_ratio,full_step_accepted");
+    out.row({std::to_string(n), number(o.tolerance), std::string(to_string(r.status)), std::to_string(r.evaluations),
+             csv_text(r.reason), number(bias), number(std::abs(bias) * std::sqrt(static_cast<double>(n))), number(a.max),
+             number(a.l2), number(b.max), number(b.l2), number(b.l2 / a.l2), b.l2 <= 0.5 * a.l2 ? "1" : "0"});
+    std::cerr << "newton-floor N=" << n << ": rescaled targets sum to 1 + " << number(bias) << "; max " << number(a.max)
+              << " -> " << number(b.max) << ", l2 " << number(a.l2) << " -> " << number(b.l2) << " after one full step\n";
+    return 0;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// simulation: the dam-break preset stepped with the Stepper; one row per solve
+
+struct SimulationOptions {
+    std::string preset = "dam-break";
+    int particles = 10000;
+    long steps = 100;
+    double tolerance = 1e-8;
+    std::string out = "-";
+};
+
+int run_simulation(const SimulationOptions& o) {
+    const std::vector<std::string> overrides{"fluid.0.particles=" + std::to_string(o.particles),
+                                             "solver.tolerance=" + number(o.tolerance)};
+    auto start = Clock::now();
+    const SceneDef scene = preset_scene(o.preset, overrides);
+    Simulation sim = make_simulation(scene);
+    std::cerr << "simulation " << o.preset << ": " << sim.state.positions.size() << " particles, layout in "
+              << number(seconds_since(start)) << " s\n";
+    Stepper stepper(sim.stepper, sim.state);
+    // How far particles move per step, in cell sizes h = sqrt(mean target area): what makes the previous
+    // weights a good or a bad warm start.
+    const double h = std::sqrt(std::accumulate(sim.stepper.target_areas.begin(), sim.stepper.target_areas.end(), 0.0) /
+                               static_cast<double>(sim.stepper.target_areas.size()));
+    CsvOut out(o.out, "particles,step,status,evaluations,iterations,solve_ms,solver_seconds,error,step_ms,threads,"
+                      "start_had_empty_cells,start_error,step_sizes,mean_move_h,max_move_h");
+    for (long k = 0; k < o.steps; ++k) {
+        start = Clock::now();
+        const OtResult& r = stepper.solve();  // timed here: step() then reuses this solve
+        const double solve_ms = 1e3 * seconds_since(start);
+        const std::string status(to_string(r.status));
+        const int evaluations = r.evaluations, iterations = r.iterations;
+        const double solver_seconds = r.seconds, error = r.max_relative_area_error;
+        const bool empty_start = r.start_had_empty_cells;
+        const std::string start_error = r.error_history.empty() ? "" : number(r.error_history.front());
+        std::string alphas;
+        for (double a : r.step_sizes) {
+            if (!alphas.empty()) alphas += ' ';
+            alphas += number(a);
+        }
+        const std::vector<Vec2> before = stepper.state().positions;
+        const StepReport report = stepper.step();
+        double mean_move = 0.0, max_move = 0.0;
+        for (std::size_t i = 0; i < before.size(); ++i) {
+            const double move = norm(stepper.state().positions[i] - before[i]) / h;
+            mean_move += move / static_cast<double>(before.size());
+            max_move = std::max(max_move, move);
+        }
+        out.row({std::to_string(before.size()), std::to_string(k), status, std::to_string(evaluations), std::to_string(iterations), number(solve_ms),
+                 number(solver_seconds), number(error), number(1e3 * seconds_since(start)), std::to_string(thread_count()),
+                 empty_start ? "1" : "0", start_error, alphas, number(mean_move), number(max_move)});
+        if (!report.ok()) {
+            std::cerr << "simulation: step " << k << " failed: " << report.message << "\n";
+            return 1;
+        }
+    }
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"otfluid-bench-solvers: OT solver benchmarks writing CSV (docs/benchmarks.md)", "otfluid-bench-solvers"};
+    app.require_subcommand(1);
+    int threads = 0;
+    app.add_option("--threads", threads, "OpenMP threads (default: OpenMP's)");
+
+    ConvergenceOptions conv;
+    CLI::App* c = app.add_subcommand("convergence", "evaluations and seconds to each tolerance, one (method, N, start)");
+    c->add_option("--method", conv.method, "newton | lbfgs");
+    c->add_option("--n", conv.n, "sites (warm-grid: rounded to a square)");
+    c->add_option("--start", conv.start, "cold | cold-air | warm-grid | warm-random");
+    c->add_option("--timing", conv.timing, "per-tolerance (a solve per tolerance) | proportional (time ∝ evaluations)");
+    c->add_option("--max-evaluations", conv.max_evaluations, "cap on diagrams per solve");
+    c->add_option("--time-cap", conv.time_cap, "seconds per solve, turned into an evaluation cap (0: none)");
+    c->add_option("--rerun-budget", conv.rerun_budget, "seconds: longer per-tolerance reruns are attributed proportionally");
+    c->add_option("--tolerance", conv.tolerances, "tolerances (repeat)");
+    c->add_option("--out", conv.out, "CSV to append to (- for stdout)");
+    c->add_option("--history", conv.history, "CSV of the full run's error history to append to");
+
+    GoalOptions goal;
+    CLI::App* g = app.add_subcommand("goal", "Newton cold start, uniform random sites, no air: time, evaluations, peak RSS");
+    g->add_option("--n", goal.n, "sites");
+    g->add_option("--tolerance", goal.tolerances, "tolerances (repeat); one solve each");
+    g->add_option("--linear-solver", goal.linear_solver, "cholesky | conjugate_gradient");
+    g->add_option("--max-evaluations", goal.max_evaluations, "cap on diagrams per solve");
+    g->add_option("--out", goal.out, "CSV to append to (- for stdout)");
+    g->add_option("--split", goal.split, "CSV to append one Newton iteration's time split to (after the last solve)");
+    g->add_flag("--split-cg", goal.split_cg, "include the conjugate gradient in the split");
+
+    FloorOptions floor_options;
+    CLI::App* f = app.add_subcommand("newton-floor", "the rounding floor of the relative l2 error that Newton's damping uses");
+    f->add_option("--n", floor_options.n, "sites");
+    f->add_option("--tolerance", floor_options.tolerance, "tolerance of the solve before the extra step");
+    f->add_option("--out", floor_options.out, "CSV to append to (- for stdout)");
+
+    SimulationOptions sim;
+    CLI::App* s = app.add_subcommand("simulation", "warm-started solves of a preset stepped with the Stepper");
+    s->add_option("--preset", sim.preset, "preset scene");
+    s->add_option("--particles", sim.particles, "fluid.0.particles");
+    s->add_option("--steps", sim.steps, "steps");
+    s->add_option("--tolerance", sim.tolerance, "solver.tolerance");
+    s->add_option("--out", sim.out, "CSV to append to (- for stdout)");
+
+    CLI11_PARSE(app, argc, argv);
+    try {
+        if (threads > 0) set_thread_count(threads);
+        if (c->parsed()) return run_convergence(conv);
+        if (g->parsed()) return run_goal(goal);
+        if (f->parsed()) return run_newton_floor(floor_options);
+        return run_simulation(sim);
+    } catch (const std::exception& e) {
+        std::cerr << "otfluid-bench-solvers: " << e.what() << "\n";
+        return 2;
+    }
+}

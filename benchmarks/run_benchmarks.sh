@@ -1,0 +1,243 @@
+#!/usr/bin/env bash
+# Builds the benchmarks (Release, into build-bench/) and runs all of them, writing CSVs into
+# benchmarks/results/, then draws the charts into docs/img/ (benchmarks/plot.py). docs/benchmarks.md
+# describes every file and the numbers of the committed run.
+#
+#   benchmarks/run_benchmarks.sh                 everything (about 15 minutes on 2 cores, plus the build)
+#   benchmarks/run_benchmarks.sh --quick         N ≤ 10⁴ only, short caps: checks the pipeline in ~4 minutes
+#   benchmarks/run_benchmarks.sh --snapshot      build the library as committed (git archive HEAD) plus the
+#                                                work tree's benchmarks/, not the work tree's library sources
+#                                                (in build-bench/snapshot-source, built in build-bench/snapshot)
+#   benchmarks/run_benchmarks.sh --only goals,simulation    rerun some sections (names as in sections.csv);
+#                                                the other sections' CSVs are kept
+#
+# Every section's start time, load average and duration go to results/sections.csv: the machine is
+# shared, and a number measured under load is only comparable with the load beside it.
+set -euo pipefail
+
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=$root/build-bench
+results=$root/benchmarks/results
+python=/usr/bin/python3   # the system Python, which has matplotlib
+quick=0
+snapshot=0
+only=""
+while [[ $# -gt 0 ]]; do
+  case $1 in
+    --quick) quick=1 ;;
+    --snapshot) snapshot=1 ;;
+    --only) only=$2; shift ;;
+    *) echo "run_benchmarks: unknown argument $1" >&2; exit 2 ;;
+  esac
+  shift
+done
+wanted() { [[ -z $only || ",$only," == *",$1,"* ]]; }
+
+source_dir=$root
+if [[ $snapshot == 1 ]]; then
+  # Others edit the library while benchmarks run: measure the committed library instead (its own
+  # source and build folders under build-bench/).
+  source_dir=$root/build-bench/snapshot-source
+  build=$root/build-bench/snapshot
+  rm -rf "$source_dir"
+  mkdir -p "$source_dir"
+  git -C "$root" archive HEAD | tar -x -C "$source_dir"
+  tar -C "$root" --exclude=results -cf - benchmarks | tar -C "$source_dir" -xf -
+fi
+
+# Others edit the library concurrently: a failed build is retried after a minute, twice.
+for attempt in 1 2 3; do
+  if cmake -S "$source_dir" -B "$build" -DCMAKE_BUILD_TYPE=Release -DOTFLUID_BUILD_TESTS=OFF >/dev/null &&
+     cmake --build "$build" -j2 --target otfluid-bench-diagram otfluid-bench-solvers otfluid-run; then
+    break
+  fi
+  [[ $attempt == 3 ]] && { echo "run_benchmarks: the build failed three times" >&2; exit 1; }
+  echo "run_benchmarks: build failed, retrying in 60 s" >&2
+  sleep 60
+done
+
+bench_diagram=$build/benchmarks/otfluid-bench-diagram
+bench=$build/benchmarks/otfluid-bench-solvers
+run=$build/apps/otfluid-run/otfluid-run
+mkdir -p "$results"
+[[ -z $only ]] && rm -f "$results"/*.csv "$results"/*.txt "$results"/*.json "$results"/*.md
+
+{
+  echo "date: $(date -u +%Y-%m-%dT%H:%M:%SZ)${only:+ (sections: $only)}"
+  if [[ $snapshot == 1 ]]; then
+    echo "library: commit $(git -C "$root" rev-parse --short HEAD) as committed (--snapshot)"
+  else
+    echo "library: work tree at commit $(git -C "$root" rev-parse --short HEAD); modified: $(git -C "$root" status --short -- libotfluid scenes | tr '\n' ' ')"
+  fi
+  echo "cpu: $(lscpu | sed -n 's/^Model name: *//p') ($(nproc) cores)"
+  echo "memory: $(free -g | awk '/^Mem:/ {print $2 " GiB"}')"
+  echo "compiler: $(c++ --version | head -1)"
+  echo "shared machine: other engineers' builds and tests may run at the same time (see sections.csv)"
+} >> "$results/machine.txt"
+
+[[ -f $results/sections.csv ]] || echo "section,started,load_1min_before,seconds" > "$results/sections.csv"
+section_name=""
+section_start=0
+begin() {
+  section_name=$1
+  # A rerun section replaces its row.
+  grep -v "^$1," "$results/sections.csv" > "$results/sections.tmp" || true
+  mv "$results/sections.tmp" "$results/sections.csv"
+  section_start=$(date +%s.%N)
+  echo "== $section_name (load $(cut -d' ' -f1 /proc/loadavg))" >&2
+  section_load=$(cut -d' ' -f1 /proc/loadavg)
+  section_clock=$(date -u +%H:%M:%S)
+}
+end() {
+  local now
+  now=$(date +%s.%N)
+  echo "$section_name,$section_clock,$section_load,$(echo "$now - $section_start" | bc)" >> "$results/sections.csv"
+}
+
+# 1. One power diagram, CGAL against the clipper baseline (Google Benchmark; 3 repetitions, medians).
+if wanted diagram; then
+  begin diagram
+  # With 2 threads (as everything else) and with 1, which a contended machine disturbs much less.
+  for threads in 2 1; do
+    OMP_NUM_THREADS=$threads "$bench_diagram" --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
+      --benchmark_min_time=0.3 $([[ $quick == 1 ]] && echo "--benchmark_filter=/(100|300|1000)/") \
+      --benchmark_out="$results/diagram_${threads}thread.csv" --benchmark_out_format=csv >/dev/null
+  done
+  end
+fi
+
+# 2. Evaluations and seconds to each tolerance, per (method, N, start); one CSV pair per section.
+starts="cold cold-air warm-grid warm-random"
+conv() {
+  "$bench" --threads 2 convergence --out "$results/convergence_$section_name.csv" \
+    --history "$results/history_$section_name.csv" "$@"
+}
+clear_conv() { rm -f "$results/convergence_$1.csv" "$results/history_$1.csv"; }
+if wanted newton; then
+  clear_conv newton
+  begin newton
+  for n in 1000 10000 $([[ $quick == 1 ]] || echo 100000); do
+    for start in $starts; do conv --method newton --n "$n" --start "$start" --max-evaluations 500; done
+  done
+  end
+fi
+if wanted lbfgs-1e3; then
+  clear_conv lbfgs-1e3
+  begin lbfgs-1e3
+  for start in $starts; do conv --method lbfgs --n 1000 --start "$start" --max-evaluations 3000; done
+  end
+fi
+if wanted lbfgs-1e4; then
+  clear_conv lbfgs-1e4
+  begin lbfgs-1e4
+  for start in $starts; do
+    if [[ $quick == 1 ]]; then conv --method lbfgs --n 10000 --start "$start" --max-evaluations 100
+    # Reruns expected above 25 s are attributed proportionally instead (the timing column says which).
+    else conv --method lbfgs --n 10000 --start "$start" --max-evaluations 3000 --rerun-budget 25; fi
+  done
+  end
+fi
+if [[ $quick == 0 ]] && wanted lbfgs-1e5; then
+  # N = 10⁵: one run each, time ∝ evaluations; about 3 minutes of L-BFGS in all.
+  clear_conv lbfgs-1e5
+  begin lbfgs-1e5
+  conv --method lbfgs --n 100000 --start cold --timing proportional --max-evaluations 600 --time-cap 90
+  conv --method lbfgs --n 100000 --start warm-grid --timing proportional --max-evaluations 600 --time-cap 40
+  conv --method lbfgs --n 100000 --start cold-air --timing proportional --max-evaluations 600 --time-cap 25
+  conv --method lbfgs --n 100000 --start warm-random --timing proportional --max-evaluations 600 --time-cap 25
+  end
+fi
+
+# 3. The goals: Newton cold start, uniform random sites, no air, 2 threads; one process per N so that
+#    ru_maxrss is that N's peak.
+if wanted goals; then
+  rm -f "$results/goals.csv" "$results/newton_split.csv"
+  begin goals
+  goal() { "$bench" --threads 2 goal --out "$results/goals.csv" --split "$results/newton_split.csv" "$@"; }
+  goal --n 10000 --tolerance 1e-6 --tolerance 1e-8 --split-cg
+  if [[ $quick == 0 ]]; then
+    goal --n 100000 --tolerance 1e-6 --tolerance 1e-8
+    # N = 10⁶ with the default (Cholesky) linear solver: stopped after 6 minutes if it has not finished.
+    if ! timeout 360 "$bench" --threads 2 goal --n 1000000 --tolerance 1e-6 --out "$results/goals.csv" \
+         --split "$results/newton_split.csv"; then
+      echo "1000000,cholesky,1e-06,timeout,\"stopped by timeout 360 s\",,,,,," >> "$results/goals.csv"
+    fi
+  fi
+  # Why Newton stops above 1e-10 at N = 10⁵: the rounding floor of its damping norm.
+  rm -f "$results/newton_floor.csv"
+  for n in 10000 $([[ $quick == 1 ]] || echo 100000); do
+    "$bench" --threads 2 newton-floor --n "$n" --tolerance 1e-10 --out "$results/newton_floor.csv"
+  done
+  end
+fi
+if wanted linear-solvers; then
+  rm -f "$results/linear_solvers.csv"
+  begin linear-solvers
+  for n in 10000 $([[ $quick == 1 ]] || echo 100000); do
+    for solver in cholesky conjugate_gradient; do
+      "$bench" --threads 2 goal --n "$n" --tolerance 1e-8 --linear-solver "$solver" --out "$results/linear_solvers.csv"
+    done
+  done
+  end
+fi
+
+# 4. Warm-started solves inside a simulation: the dam break at 10 000 particles (and at the preset's
+#    own 1000), tolerance 1e-8, 100 steps.
+if wanted simulation; then
+  rm -f "$results/dam_break.csv"
+  begin simulation
+  for particles in 1000 $([[ $quick == 1 ]] && echo 2000 || echo 10000); do
+    "$bench" --threads 2 simulation --preset dam-break --particles "$particles" --steps 100 --tolerance 1e-8 \
+      --out "$results/dam_break.csv"
+  done
+  end
+fi
+
+# 5. Threads on a shared machine: 15 dam-break steps at 10 000 particles with 1 and with 2 threads, twice
+#    (diagrams below 4096 cells run without a parallel region, so a smaller N would compare nothing).
+if wanted threads; then
+  begin threads
+  echo "threads,repeat,seconds,load_1min_before" > "$results/threads.csv"
+  for repeat in 1 2; do
+    for threads in 1 2; do
+      load=$(cut -d' ' -f1 /proc/loadavg)
+      t0=$(date +%s.%N)
+      "$bench" --threads "$threads" simulation --particles "$([[ $quick == 1 ]] && echo 5000 || echo 10000)" \
+        --steps 15 --tolerance 1e-8 --out - >/dev/null 2>&1
+      echo "$threads,$repeat,$(echo "$(date +%s.%N) - $t0" | bc),$load" >> "$results/threads.csv"
+    done
+  done
+  end
+fi
+
+# 6. The default scene as a whole process, 5 times; the split from each run's metrics.csv.
+if wanted default-scene; then
+  rm -f "$results/default_scene_runs.csv" "$results/default_scene_split.csv"
+  begin default-scene
+  echo "run,seconds,exit_code,load_1min_before" > "$results/default_scene_runs.csv"
+  out=$(mktemp -d /tmp/otfluid-bench-run.XXXXXX)
+  for k in 1 2 3 4 5; do
+    load=$(cut -d' ' -f1 /proc/loadavg)
+    t0=$(date +%s.%N)
+    code=0
+    "$run" --out "$out" --overwrite --quiet || code=$?
+    t1=$(date +%s.%N)
+    echo "$k,$(echo "$t1 - $t0" | bc),$code,$load" >> "$results/default_scene_runs.csv"
+    $python - "$out/metrics.csv" "$k" >> "$results/default_scene_split.csv" <<'EOF'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+cols = [c for c in rows[0] if c.endswith("_ms")]
+if sys.argv[2] == "1":
+    print("run,rows,diagram_evaluations," + ",".join(cols))
+print(sys.argv[2] + "," + str(len(rows)) + "," + str(sum(int(r["diagram_evaluations"]) for r in rows)) + "," +
+      ",".join("%.3f" % sum(float(r[c]) for r in rows) for c in cols))
+EOF
+  done
+  cp "$out/summary.json" "$results/default_scene_summary.json"
+  rm -rf "$out"
+  end
+fi
+
+# 7. Charts.
+$python "$root/benchmarks/plot.py" "$results" "$root/docs/img"
+echo "results in $results, charts in $root/docs/img" >&2
