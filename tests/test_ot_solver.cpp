@@ -244,7 +244,7 @@ TEST_CASE("hard starts end in convergence or an honest status, never NaN", "[ot]
 TEST_CASE("a warm start after a small move costs fewer evaluations than a cold start", "[ot][lbfgs][newton]") {
     // Well-spread sites, as in a simulation, each moved by 1% of the spacing. The issue hoped for a
     // third of the cold-start evaluations; L-BFGS converges linearly, so its cost follows
-    // log(start error / tolerance) and a warm start saves 30-50% (docs/benchmarks.md).
+    // log(start error / tolerance) and a warm start saves 30-50% (docs/validation.md).
     const std::size_t k = 32;
     for (const OtMethod method : {OtMethod::lbfgs, OtMethod::newton}) {
         for (const bool air : {false, true}) {

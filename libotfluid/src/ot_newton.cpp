@@ -155,11 +155,19 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights) {
     // The damping test measures progress in the relative ℓ2 norm of the area errors (air included), as
     // KMT do; only the stopping test uses the max norm. With the max norm, one cell that gets slightly
     // worse rejects a step that improves all others: on 1000 sites clustered in a corner with air it
-    // stalled at 0.91 after 300 evaluations, where the ℓ2 test converges in 50 (docs/benchmarks.md).
+    // stalled at 0.91 after 300 evaluations, where the ℓ2 test converges in 50 (docs/validation.md).
+    // Without air the cells always tile the box, so the mean area error is rounding that no step can
+    // remove; it is taken out first, or it becomes a floor the damping test cannot pass (N = 10⁵:
+    // stalled at 2.5e-10 after 31 rejected diagrams).
     auto relative_l2_error = [&](const PowerDiagram& d) {
+        double mean = 0.0;
+        if (!def.free_surface) {
+            for (std::size_t i = 0; i < n; ++i) mean += d.cells[i].area - problem.targets[i];
+            mean /= static_cast<double>(n);
+        }
         double sum = 0.0;
         for (std::size_t i = 0; i < n; ++i) {
-            const double e = (d.cells[i].area - problem.targets[i]) / problem.targets[i];
+            const double e = (d.cells[i].area - problem.targets[i] - mean) / problem.targets[i];
             sum += e * e;
         }
         if (def.free_surface) {

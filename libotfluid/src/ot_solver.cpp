@@ -72,7 +72,10 @@ OtProblem make_problem(std::span<const Vec2> sites, std::span<const double> targ
     p.sites = sites;
     p.def = &def;
     p.targets.assign(target_areas.begin(), target_areas.end());
+    // Neumaier's compensated sum: a plain sum of 10⁵ equal targets is off by ~2e-12, and the rescaled
+    // targets would then miss the box area by that much, an error no weights can remove.
     double total = 0.0;
+    double compensation = 0.0;
     for (std::size_t i = 0; i < p.targets.size(); ++i) {
         const double t = p.targets[i];
         if (!std::isfinite(t) || !(t > 0.0)) {
@@ -81,8 +84,11 @@ OtProblem make_problem(std::span<const Vec2> sites, std::span<const double> targ
             m << "OT solve: target area " << i << " = " << t << " must be positive and finite";
             throw Error(m.str());
         }
-        total += t;
+        const double sum = total + t;
+        compensation += std::abs(total) >= std::abs(t) ? (total - sum) + t : (t - sum) + total;
+        total = sum;
     }
+    total += compensation;
     const double box_area = def.box.area();
     std::ostringstream m;
     m.precision(17);

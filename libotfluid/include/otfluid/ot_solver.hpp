@@ -26,9 +26,9 @@ enum class OtStatus {
 };
 std::string_view to_string(OtStatus status);
 
-// How a Newton step's linear system J δ = λ − |C| is solved (docs/benchmarks.md, "Newton linear solver").
-// Measured at N = 10⁴ / 10⁵ on this 2-core machine: SimplicialLDLT 30 / 300 ms per system, conjugate
-// gradients with incomplete Cholesky 380 / 7000+ ms at a relative residual of 1e-4. Cholesky is the default.
+// How a Newton step's linear system J δ = λ − |C| is solved (docs/benchmarks.md).
+// Measured on the 2-core machine (docs/benchmarks.md): a whole cold solve to 1e-8 takes 3.9x (N = 10⁴)
+// and 10x (N = 10⁵) longer with conjugate gradients than with SimplicialLDLT. Cholesky is the default.
 enum class NewtonLinearSolver {
     cholesky,             // Eigen's SimplicialLDLT (AMD ordering): exact
     conjugate_gradient,   // Eigen's ConjugateGradient + IncompleteCholesky, residual ≤ min(1e-4, error)
