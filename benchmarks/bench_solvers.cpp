@@ -332,6 +332,23 @@ struct GoalOptions {
     bool split_cg = false;      // include the conjugate-gradient solve in the split (slow at N ≥ 10⁵)
 };
 
+using SparseMatrix = Eigen::SparseMatrix<double>;
+
+// The area Jacobian at `weights`, no air, with weight 0 pinned as the solver does for one connected group.
+SparseMatrix pinned_jacobian(const PowerDiagram& diagram, const std::vector<Vec2>& sites,
+                             const std::vector<double>& weights) {
+    const std::vector<JacobianEntry> entries = area_jacobian(diagram, sites, weights, false);
+    std::vector<Eigen::Triplet<double>> triplets;
+    triplets.reserve(entries.size());
+    for (const JacobianEntry& e : entries)
+        if (e.row != 0 && e.col != 0) triplets.emplace_back(e.row, e.col, e.value);
+    triplets.emplace_back(0, 0, 1.0);
+    const auto n = static_cast<Eigen::Index>(sites.size());
+    SparseMatrix jacobian(n, n);
+    jacobian.setFromTriplets(triplets.begin(), triplets.end());
+    return jacobian;
+}
+
 // Where a Newton iteration's time goes, measured outside the solver at the converged weights: one
 // diagram, the Jacobian (area_jacobian + Eigen assembly, one weight pinned as the solver does without
 // air: a single connected group), Eigen's SimplicialLDLT (AMD ordering + symbolic analysis, numeric
@@ -339,7 +356,6 @@ struct GoalOptions {
 // The same Eigen classes and settings as libotfluid/src/ot_newton.cpp; the sum
 // evaluations · diagram + iterations · (jacobian + ldlt) should come close to the solve's seconds.
 void write_split(const GoalOptions& o, const Problem& p, const OtResult& r) {
-    using SparseMatrix = Eigen::SparseMatrix<double>;
     const auto n = static_cast<Eigen::Index>(p.sites.size());
     DiagramDef d;
     d.keep_boundaries = false;
@@ -348,14 +364,7 @@ void write_split(const GoalOptions& o, const Problem& p, const OtResult& r) {
     const double diagram_s = seconds_since(start);
 
     start = Clock::now();
-    const std::vector<JacobianEntry> entries = area_jacobian(diagram, p.sites, r.weights, false);
-    std::vector<Eigen::Triplet<double>> triplets;
-    triplets.reserve(entries.size());
-    for (const JacobianEntry& e : entries)
-        if (e.row != 0 && e.col != 0) triplets.emplace_back(e.row, e.col, e.value);
-    triplets.emplace_back(0, 0, 1.0);
-    SparseMatrix jacobian(n, n);
-    jacobian.setFromTriplets(triplets.begin(), triplets.end());
+    const SparseMatrix jacobian = pinned_jacobian(diagram, p.sites, r.weights);
     Eigen::VectorXd rhs(n);
     for (Eigen::Index i = 0; i < n; ++i) rhs[i] = (i == 0) ? 0.0 : 1e-3 * std::sin(static_cast<double>(i));
     const double jacobian_s = seconds_since(start);
@@ -438,7 +447,6 @@ struct FloorOptions {
 };
 
 int run_newton_floor(const FloorOptions& o) {
-    using SparseMatrix = Eigen::SparseMatrix<double>;
     const Problem p = make_problem("cold", o.n);
     const auto n = static_cast<Eigen::Index>(p.sites.size());
     // The solver's rescaling (libotfluid/src/ot_solver.cpp, make_problem): total in index order.
@@ -469,13 +477,7 @@ int run_newton_floor(const FloorOptions& o) {
     const PowerDiagram before = compute_power_diagram(p.sites, r.weights, d);
     const Norms a = norms(before);
 
-    const std::vector<JacobianEntry> entries = area_jacobian(before, p.sites, r.weights, false);
-    std::vector<Eigen::Triplet<double>> triplets;
-    for (const JacobianEntry& e : entries)
-        if (e.row != 0 && e.col != 0) triplets.emplace_back(e.row, e.col, e.value);
-    triplets.emplace_back(0, 0, 1.0);
-    SparseMatrix jacobian(n, n);
-    jacobian.setFromTriplets(triplets.begin(), triplets.end());
+    const SparseMatrix jacobian = pinned_jacobian(before, p.sites, r.weights);
     Eigen::VectorXd rhs(n);
     double mean = 0.0;
     for (Eigen::Index i = 0; i < n; ++i) mean += (rhs[i] = targets[i] - before.cells[i].area) / static_cast<double>(n);

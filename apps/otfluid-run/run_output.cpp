@@ -17,32 +17,12 @@ namespace otfluid_run {
 namespace {
 
 using otfluid::format_double;
+using otfluid::quoted_string;
 
 // Timings to the microsecond: more digits would only be noise.
 std::string milliseconds(double ms) { return format_double(std::round(ms * 1000.0) / 1000.0); }
 
-std::string json_string(std::string_view text) {
-    static constexpr char hex[] = "0123456789abcdef";
-    std::string out = "\"";
-    for (const char c : text) {
-        const auto byte = static_cast<unsigned char>(c);
-        if (c == '"') out += "\\\"";
-        else if (c == '\\') out += "\\\\";
-        else if (c == '\n') out += "\\n";
-        else if (c == '\t') out += "\\t";
-        else if (c == '\r') out += "\\r";
-        else if (byte < 0x20) {
-            out += "\\u00";
-            out += hex[byte >> 4];
-            out += hex[byte & 0xf];
-        } else {
-            out += c;
-        }
-    }
-    return out + "\"";
-}
-
-std::string json_optional(const std::optional<std::string>& text) { return text ? json_string(*text) : "null"; }
+std::string json_optional(const std::optional<std::string>& text) { return text ? quoted_string(*text) : "null"; }
 
 std::string duration_text(double seconds) {
     char text[32];
@@ -106,19 +86,19 @@ otfluid::Vec2 centre_of_mass(const otfluid::Stepper& stepper) {
 
 std::string summary_json(const RunSummary& s) {
     std::string dumps = "[";
-    for (std::size_t k = 0; k < s.dumps.size(); ++k) dumps += (k > 0 ? ", " : "") + json_string(s.dumps[k]);
+    for (std::size_t k = 0; k < s.dumps.size(); ++k) dumps += (k > 0 ? ", " : "") + quoted_string(s.dumps[k]);
     dumps += "]";
     std::string out = "{\n";
     const auto field = [&](std::string_view key, const std::string& value, bool last = false) {
-        out += "  " + json_string(key) + ": " + value + (last ? "\n" : ",\n");
+        out += "  " + quoted_string(key) + ": " + value + (last ? "\n" : ",\n");
     };
-    field("otfluid_version", json_string(otfluid::version_string));
-    field("scene", json_string(s.scene));
+    field("otfluid_version", quoted_string(otfluid::version_string));
+    field("scene", quoted_string(s.scene));
     field("particles", std::to_string(s.particles));
     field("steps_requested", std::to_string(s.steps_requested));
     field("steps_completed", std::to_string(s.steps_completed));
-    field("status", json_string(s.ok ? "ok" : "failed"));
-    field("failure", s.ok ? "null" : json_string(s.failure));
+    field("status", quoted_string(s.ok ? "ok" : "failed"));
+    field("failure", s.ok ? "null" : quoted_string(s.failure));
     field("exit_code", std::to_string(s.exit_code));
     field("threads", std::to_string(s.threads));
     field("timings_ms", "{\"solve_ms\": " + milliseconds(s.totals.solve_ms) +
@@ -130,11 +110,11 @@ std::string summary_json(const RunSummary& s) {
     field("max_relative_area_error", format_double(s.max_relative_area_error));
     std::string outputs = "{\n";
     const auto output = [&](std::string_view key, const std::string& value, bool last = false) {
-        outputs += "    " + json_string(key) + ": " + value + (last ? "\n" : ",\n");
+        outputs += "    " + quoted_string(key) + ": " + value + (last ? "\n" : ",\n");
     };
-    output("folder", json_string(s.folder));
-    output("scene", json_string(s.scene_file));
-    output("metrics", json_string(s.metrics));
+    output("folder", quoted_string(s.folder));
+    output("scene", quoted_string(s.scene_file));
+    output("metrics", quoted_string(s.metrics));
     output("metrics_rows", std::to_string(s.metrics_rows));
     output("frames", json_optional(s.frames));
     output("frame_count", std::to_string(s.frame_count));

@@ -14,6 +14,7 @@
 
 #include <toml++/toml.h>
 
+#include "otfluid/csv.hpp"
 #include "otfluid/error.hpp"
 #include "otfluid/scene.hpp"
 #include "scene_internal.hpp"
@@ -42,29 +43,6 @@ std::string join(std::string_view prefix, std::string_view key) {
     return prefix.empty() ? std::string(key) : std::string(prefix) + "." + std::string(key);
 }
 
-std::string quote(std::string_view text) {
-    static constexpr char hex[] = "0123456789abcdef";
-    std::string out = "\"";
-    for (const char c : text) {
-        const auto byte = static_cast<unsigned char>(c);
-        switch (c) {
-            case '"': out += "\\\""; break;
-            case '\\': out += "\\\\"; break;
-            case '\n': out += "\\n"; break;
-            case '\t': out += "\\t"; break;
-            case '\r': out += "\\r"; break;
-            default:
-                if (byte < 0x20 || byte == 0x7f) {
-                    out += "\\u00";
-                    out += hex[byte >> 4];
-                    out += hex[byte & 0xf];
-                } else {
-                    out += c;
-                }
-        }
-    }
-    return out + "\"";
-}
 
 // One `--set dotted.key=value`.
 struct Override {
@@ -116,7 +94,7 @@ std::string_view type_name(const toml::node& node) {
 }
 
 std::string value_text(const toml::node& node) {
-    if (const auto* v = node.as_string()) return quote(v->get());
+    if (const auto* v = node.as_string()) return quoted_string(v->get());
     if (const auto* v = node.as_floating_point()) return detail::format_number(v->get());
     if (const auto* v = node.as_integer()) return std::to_string(v->get());
     if (const auto* v = node.as_boolean()) return v->get() ? "true" : "false";
@@ -494,7 +472,7 @@ std::string to_toml(const SceneDef& scene) {
         out += std::string(key) + " = " + value + "\n";
     };
     out += "# The resolved scene, every key written (docs/scenes.md).\n";
-    line("name", quote(scene.name));
+    line("name", quoted_string(scene.name));
     out += "\n[box]\n";
     line("min", vec_toml(scene.box.min));
     line("max", vec_toml(scene.box.max));
@@ -506,8 +484,8 @@ std::string to_toml(const SceneDef& scene) {
     line("restitution", format_number(scene.restitution));
     line("seed", std::to_string(scene.seed));
     out += "\n[solver]\n";
-    line("method", quote(to_string(scene.solver)));
-    line("diagram", quote(to_string(scene.diagram)));
+    line("method", quoted_string(to_string(scene.solver)));
+    line("diagram", quoted_string(to_string(scene.diagram)));
     line("tolerance", format_number(scene.tolerance));
     line("max_evaluations", std::to_string(scene.max_evaluations));
     out += "\n[initial]\n";
@@ -524,13 +502,13 @@ std::string to_toml(const SceneDef& scene) {
     line("cell_edges", bool_toml(scene.output.cell_edges));
     for (const FluidDef& fluid : scene.fluids) {
         out += "\n[[fluid]]\n";
-        line("name", quote(fluid.name));
+        line("name", quoted_string(fluid.name));
         line("density", format_number(fluid.density));
         line("particles", std::to_string(fluid.particles));
-        line("layout", quote(detail::to_string(fluid.layout)));
+        line("layout", quoted_string(detail::to_string(fluid.layout)));
         out += "region = [\n";
         for (const Shape& shape : fluid.region) {
-            out += "  { shape = " + quote(detail::to_string(shape.kind));
+            out += "  { shape = " + quoted_string(detail::to_string(shape.kind));
             if (shape.kind == Shape::Kind::disk)
                 out += ", centre = " + vec_toml(shape.centre) + ", radius = " + format_number(shape.radius);
             else

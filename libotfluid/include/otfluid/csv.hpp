@@ -13,6 +13,10 @@ namespace otfluid {
 // Shortest decimal form that reads back to the same double (std::to_chars). Non-finite values throw.
 std::string format_double(double value);
 
+// `text` as a double-quoted string that reads back the same in TOML and in JSON: quote, backslash and
+// control characters (and DEL) escaped, \n \t \r by name, the others as \u00XX.
+std::string quoted_string(std::string_view text);
+
 // A CSV file with a header line; lines starting with '#' before the header are comments kept as
 // `comments` (e.g. "# air_weight=0.25" gives comments["air_weight"] = "0.25"). Every cell must be a finite
 // number; a malformed file throws otfluid::Error naming the file, line and value. Cells are trimmed of
