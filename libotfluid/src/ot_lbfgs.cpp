@@ -48,12 +48,10 @@ double objective(const std::vector<double>& x, std::vector<double>& gradient, vo
         if (++ctx.evaluations == 1)
             ctx.start_had_empty_cells =
                 std::any_of(diagram.cells.begin(), diagram.cells.end(), [](const Cell& c) { return c.empty(); });
-        double g = 0.0;
-        for (std::size_t i = 0; i < x.size(); ++i) {
-            const Cell& c = diagram.cells[i];
-            g += c.second_moment - ctx.weights[i] * c.area + p.targets[i] * ctx.weights[i];
-            if (!gradient.empty()) gradient[i] = -(p.targets[i] - c.area) / unit;  // ∂(−g/ā²)/∂x_i
-        }
+        const double g = p.dual(diagram, ctx.weights);
+        if (!gradient.empty())
+            for (std::size_t i = 0; i < x.size(); ++i)
+                gradient[i] = -(p.targets[i] - diagram.cells[i].area) / unit;  // ∂(−g/ā²)/∂x_i
         const double error = p.error(diagram);
         ctx.error_history.push_back(error);
         if (ctx.best_weights.empty() || error < ctx.best_error) {

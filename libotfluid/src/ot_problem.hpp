@@ -23,6 +23,8 @@ struct OtProblem {
     std::size_t size() const { return targets.size(); }
     PowerDiagram diagram(std::span<const double> weights) const;
     double error(const PowerDiagram& diagram) const;     // max relative area error, air included
+    // g(w) = Σ_i [ ∫_{C_i} |x − y_i|² dx − w_i |C_i| + λ_i w_i ], air weight 0 (docs/math.md, (T1)/(T2))
+    double dual(const PowerDiagram& diagram, std::span<const double> weights) const;
     double smallest_area(const PowerDiagram& diagram) const;  // min over cells (and the air)
 };
 

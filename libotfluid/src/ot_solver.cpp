@@ -47,6 +47,15 @@ double OtProblem::error(const PowerDiagram& diagram) const {
     return max_relative_area_error(diagram, targets, def->free_surface);
 }
 
+double OtProblem::dual(const PowerDiagram& diagram, std::span<const double> weights) const {
+    double g = 0.0;
+    for (std::size_t i = 0; i < weights.size(); ++i) {
+        const Cell& c = diagram.cells[i];
+        g += c.second_moment - weights[i] * c.area + targets[i] * weights[i];
+    }
+    return g;
+}
+
 double OtProblem::smallest_area(const PowerDiagram& diagram) const {
     double smallest = def->free_surface ? diagram.air_area() : diagram.box_area;
     for (const Cell& c : diagram.cells) smallest = std::min(smallest, c.area);
@@ -166,13 +175,9 @@ DualEvaluation evaluate_dual(std::span<const Vec2> sites, std::span<const double
     const detail::OtProblem problem = detail::make_problem(sites, target_areas, def, weights);
     DualEvaluation out;
     out.diagram = problem.diagram(weights);
+    out.value = problem.dual(out.diagram, weights);
     out.gradient.resize(weights.size());
-    // g(w) = Σ_i [ ∫_{C_i} |x − y_i|² dx − w_i |C_i| + λ_i w_i ]  (air weight 0: its term vanishes)  (T1)/(T2)
-    for (std::size_t i = 0; i < weights.size(); ++i) {
-        const Cell& c = out.diagram.cells[i];
-        out.value += c.second_moment - weights[i] * c.area + problem.targets[i] * weights[i];
-        out.gradient[i] = problem.targets[i] - c.area;
-    }
+    for (std::size_t i = 0; i < weights.size(); ++i) out.gradient[i] = problem.targets[i] - out.diagram.cells[i].area;
     return out;
 }
 
