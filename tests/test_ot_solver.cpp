@@ -268,6 +268,42 @@ TEST_CASE("a warm start after a small move costs fewer evaluations than a cold s
     }
 }
 
+TEST_CASE("a solve started from its own result returns it and its diagram bit for bit", "[ot][lbfgs][newton]") {
+    // What resuming a run from a state dump relies on: the diagram of a result is built at exactly the
+    // reported weights (no gauge shift after it), so a second solve from those weights sees the same
+    // diagram, meets the tolerance at its first evaluation and changes nothing. Weights with a large
+    // common offset are shifted to mean 0 first (without air), and then stay put.
+    for (const OtMethod method : {OtMethod::newton, OtMethod::lbfgs}) {
+        for (const bool air : {false, true}) {
+            INFO(to_string(method) << (air ? " air" : " no air"));
+            const auto sites = random_sites(300, 17);
+            const auto targets = uniform_targets(sites.size(), air ? 0.4 : 1.0);
+            const OtDef def = make_def(method, air, method == OtMethod::newton ? 1e-9 : 1e-7);
+            std::vector<double> offset_start = cold_start_weights(targets, air);
+            if (!air)
+                for (double& w : offset_start) w += 0.37;
+            const OtResult first = solve_ot(sites, targets, def, offset_start);
+            INFO(first.reason);
+            REQUIRE(first.converged());
+            if (!air) {
+                double mean = 0.0;
+                for (const double w : first.weights) mean += w;
+                CHECK(std::abs(mean / static_cast<double>(sites.size())) < 1e-15);
+            }
+            const OtResult again = solve_ot(sites, targets, def, first.weights);
+            REQUIRE(again.converged());
+            CHECK(again.evaluations == 1);
+            CHECK(again.weights == first.weights);
+            REQUIRE(again.diagram.cells.size() == first.diagram.cells.size());
+            for (std::size_t i = 0; i < sites.size(); ++i) {
+                CHECK(again.diagram.cells[i].area == first.diagram.cells[i].area);
+                CHECK(again.diagram.cells[i].centroid == first.diagram.cells[i].centroid);
+                CHECK(again.diagram.cells[i].second_moment == first.diagram.cells[i].second_moment);
+            }
+        }
+    }
+}
+
 TEST_CASE("Newton reaches 1e-10 from a cold start with order of convergence at least 1.5", "[ot][newton]") {
     for (const std::size_t n : {1000, 10000}) {
         for (const bool clustered : {false, true}) {

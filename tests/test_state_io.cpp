@@ -7,6 +7,7 @@
 #include <catch2/catch.hpp>
 
 #include "otfluid/error.hpp"
+#include "otfluid/scene.hpp"
 #include "otfluid/state_io.hpp"
 #include "support.hpp"
 
@@ -61,3 +62,50 @@ TEST_CASE("state dumps read back bit for bit", "[state_io]") {
     }
 }
 
+
+namespace {
+
+// The state and the solve at it, compared bit for bit.
+void require_same(const otfluid::Stepper& a, const otfluid::Stepper& b) {
+    REQUIRE(a.state().step == b.state().step);
+    CHECK(a.state().time == b.state().time);
+    CHECK(a.state().positions == b.state().positions);
+    CHECK(a.state().velocities == b.state().velocities);
+    CHECK(a.state().weights == b.state().weights);
+    REQUIRE(a.solve().diagram.cells.size() == b.solve().diagram.cells.size());
+    for (std::size_t i = 0; i < a.solve().diagram.cells.size(); ++i) {
+        CHECK(a.solve().diagram.cells[i].area == b.solve().diagram.cells[i].area);
+        CHECK(a.solve().diagram.cells[i].centroid == b.solve().diagram.cells[i].centroid);
+    }
+}
+
+}  // namespace
+
+TEST_CASE("a stepper started from a dump continues bit for bit", "[state_io]") {
+    const fs::path folder = scratch_folder("state_io", "continue");
+    for (const std::string& name : otfluid::preset_names()) {
+        for (const char* method : {"newton", "lbfgs"}) {
+            DYNAMIC_SECTION(name << " " << method) {
+                std::vector<std::string> overrides{std::string("solver.method=") + method};
+                const otfluid::SceneDef base = otfluid::preset_scene(name);
+                if (name != "tank")
+                    for (std::size_t f = 0; f < base.fluids.size(); ++f)
+                        overrides.push_back("fluid." + std::to_string(f) + ".particles=" + std::to_string(120 / base.fluids.size()));
+                const otfluid::SceneDef scene = otfluid::preset_scene(name, overrides);
+                const otfluid::Simulation simulation = otfluid::make_simulation(scene);
+                otfluid::Stepper uninterrupted(simulation.stepper, simulation.state);
+                for (int k = 0; k < 3; ++k) REQUIRE(uninterrupted.step().ok());
+                otfluid::write_state_dump(folder / "dump.csv", otfluid::make_state_dump(uninterrupted));
+                const otfluid::StateDump dump = otfluid::read_state_dump(folder / "dump.csv");
+                otfluid::Stepper resumed(simulation.stepper,
+                                         otfluid::state_from_dump(dump, scene.fluids.size(), 3, scene.simulation.dt));
+                require_same(uninterrupted, resumed);
+                for (int k = 0; k < 3; ++k) {
+                    REQUIRE(uninterrupted.step().ok());
+                    REQUIRE(resumed.step().ok());
+                    require_same(uninterrupted, resumed);
+                }
+            }
+        }
+    }
+}

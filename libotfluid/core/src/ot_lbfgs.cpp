@@ -2,13 +2,15 @@
 // objective is −g. What NLopt 2.7.1 does that this file works around:
 //  - it stops by itself once every gradient entry is ≤ 1e-8 in absolute terms: the problem is made
 //    dimensionless (weights in units of the mean target area ā, objective divided by ā²), so that bound
-//    becomes a relative area error of 1e-8;
+//    becomes a relative area error of 1e-8 (ā rounded to a power of two, so that w / ā · ā is w bit for
+//    bit: a solve started from its own result evaluates exactly there first, and returns it);
 //  - ftol / xtol of 0 become 1e-14 / 1e-16: tiny positive values are set instead;
 //  - nlopt.hpp turns exceptions thrown in the objective into "nlopt failure", and optimize() throws
 //    forced_stop / roundoff_limited: the objective catches, keeps the exception and forces a stop;
 //    the tolerance test itself stops through forced_stop.
 // The best point seen (lowest max relative area error) is the result, whatever NLopt returns.
 #include <algorithm>
+#include <cmath>
 #include <exception>
 #include <limits>
 #include <nlopt.hpp>
@@ -19,6 +21,9 @@
 
 namespace otfluid::detail {
 namespace {
+
+// The unit of the dimensionless weights: the mean target area rounded to a power of two.
+double weight_unit(const OtProblem& p) { return std::exp2(std::round(std::log2(p.mean_target))); }
 
 struct LbfgsContext {
     const OtProblem* problem = nullptr;
@@ -38,7 +43,7 @@ struct LbfgsContext {
 double objective(const std::vector<double>& x, std::vector<double>& gradient, void* data) {
     auto& ctx = *static_cast<LbfgsContext*>(data);
     const OtProblem& p = *ctx.problem;
-    const double unit = p.mean_target;
+    const double unit = weight_unit(p);
     // NLopt's L-BFGS may call again after a forced stop before it checks the flag: evaluate nothing more.
     if (ctx.converged || ctx.out_of_evaluations || !ctx.failure.empty()) throw nlopt::forced_stop();
     try {
@@ -46,7 +51,7 @@ double objective(const std::vector<double>& x, std::vector<double>& gradient, vo
             if (!std::isfinite(x[i])) throw Error("L-BFGS proposed a non-finite weight at site " + std::to_string(i));
             ctx.weights[i] = x[i] * unit;
         }
-        PowerDiagram diagram = p.diagram(ctx.weights, ctx.profile);
+        PowerDiagram diagram = p.gauged_diagram(ctx.weights, ctx.profile);
         if (++ctx.evaluations == 1)
             ctx.start_had_empty_cells =
                 std::any_of(diagram.cells.begin(), diagram.cells.end(), [](const Cell& c) { return c.empty(); });
@@ -93,7 +98,7 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
     optimizer.set_ftol_rel(1e-30);
     optimizer.set_xtol_rel(1e-30);
     std::vector<double> x(n);
-    for (std::size_t i = 0; i < n; ++i) x[i] = weights[i] / problem.mean_target;
+    for (std::size_t i = 0; i < n; ++i) x[i] = weights[i] / weight_unit(problem);
     std::string nlopt_outcome;
     // When NLopt stops by itself (its line search fails: "nlopt failure", roundoff, ftol on a step of
     // exactly zero change), restart from the best point with an empty memory, as long as the last run
@@ -124,7 +129,7 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
         if (!(ctx.best_error < error_at_start) || restarts >= 50) break;
         ++restarts;
         error_at_start = ctx.best_error;
-        for (std::size_t i = 0; i < n; ++i) x[i] = ctx.best_weights[i] / problem.mean_target;
+        for (std::size_t i = 0; i < n; ++i) x[i] = ctx.best_weights[i] / weight_unit(problem);
     }
     if (restarts > 0) nlopt_outcome += " (after " + count_text(restarts, "restart") + ")";
 

@@ -167,14 +167,14 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
     const SolverDef& solver = problem.solver();
     const bool free_surface = problem.def->free_surface;
     Start start;
-    start.diagram = problem.diagram(weights, result.profile);
+    start.diagram = problem.gauged_diagram(weights, result.profile);
     ++result.evaluations;
     if (has_empty_cell(start.diagram)) {
         result.start_had_empty_cells = true;
         for (int attempt = 0; attempt < 3 && has_empty_cell(start.diagram) && result.evaluations < solver.max_evaluations;
              ++attempt) {
             raise_empty_cells(problem, start.diagram, weights);
-            start.diagram = problem.diagram(weights, result.profile);
+            start.diagram = problem.gauged_diagram(weights, result.profile);
             ++result.evaluations;
         }
         std::vector<std::vector<double>> fallbacks{cold_start_weights(problem.targets, free_surface)};
@@ -182,7 +182,7 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
         for (auto& candidate : fallbacks) {
             if (!has_empty_cell(start.diagram) || result.evaluations >= solver.max_evaluations) break;
             weights = std::move(candidate);
-            start.diagram = problem.diagram(weights, result.profile);
+            start.diagram = problem.gauged_diagram(weights, result.profile);
             ++result.evaluations;
         }
     }
@@ -252,7 +252,7 @@ Damping damped_step(const OtProblem& problem, double area_floor, NewtonWorkspace
             break;
         }
         for (std::size_t i = 0; i < n; ++i) trial[i] = weights[i] + trial_alpha * workspace.step[static_cast<Eigen::Index>(i)];
-        PowerDiagram candidate = problem.diagram(trial, result.profile);
+        PowerDiagram candidate = problem.gauged_diagram(trial, result.profile);
         ++result.evaluations;
         if (problem.smallest_area(candidate) >= area_floor &&
             relative_l2_error(problem, candidate) <= (1.0 - 0.5 * trial_alpha) * current_l2) {

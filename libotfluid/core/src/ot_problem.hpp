@@ -23,6 +23,10 @@ struct OtProblem {
     const SolverDef& solver() const { return def->solver; }
     // The diagram at `weights` (air weight 0 with a free surface); its time is added to profile.diagram_ms.
     PowerDiagram diagram(std::span<const double> weights, OtProfile& profile) const;
+    // The weights put in the gauge (apply_gauge), then the diagram at them. Both methods build every diagram
+    // this way, so the diagram a solve returns is bit for bit the one at the weights it reports, and a solve
+    // started from its own result returns it unchanged (what resuming a run from a state dump relies on).
+    PowerDiagram gauged_diagram(std::vector<double>& weights, OtProfile& profile) const;
     double error(const PowerDiagram& diagram) const;     // max relative area error, air included
     // g(w) = Σ_i [ ∫_{C_i} |x − y_i|² dx − w_i |C_i| + λ_i w_i ], air weight 0 (docs/math.md, (T1)/(T2))
     double dual(const PowerDiagram& diagram, std::span<const double> weights) const;
@@ -33,7 +37,9 @@ struct OtProblem {
 OtProblem make_problem(std::span<const Vec2> sites, std::span<const double> target_areas, const OtDef& def,
                        std::span<const double> initial_weights);
 
-// Without air the weights are defined up to a constant: report them with mean 0.
+// Without air the weights are defined up to a constant (docs/math.md, (T3)): shift them to mean 0. Weights
+// already in the gauge (mean below rounding, 16 ε max|w_i|) are left as they are, bit for bit: the
+// gauge is idempotent. With air the air weight is 0 and nothing moves.
 void apply_gauge(std::vector<double>& weights, bool free_surface);
 
 // What Newton keeps from one solve to the next (ot_newton.cpp): the linear system's storage.

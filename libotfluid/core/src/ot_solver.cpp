@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "ot_problem.hpp"
@@ -24,6 +25,11 @@ PowerDiagram OtProblem::diagram(std::span<const double> weights, OtProfile& prof
     PowerDiagram diagram = compute_power_diagram(sites, weights, d);
     profile.diagram_ms += watch.milliseconds();
     return diagram;
+}
+
+PowerDiagram OtProblem::gauged_diagram(std::vector<double>& weights, OtProfile& profile) const {
+    apply_gauge(weights, def->free_surface);
+    return diagram(weights, profile);
 }
 
 double OtProblem::error(const PowerDiagram& diagram) const {
@@ -104,10 +110,23 @@ OtProblem make_problem(std::span<const Vec2> sites, std::span<const double> targ
 
 void apply_gauge(std::vector<double>& weights, bool free_surface) {
     if (free_surface || weights.empty()) return;
-    double mean = 0.0;
-    for (double w : weights) mean += w;
-    mean /= static_cast<double>(weights.size());
-    for (double& w : weights) w -= mean;
+    // The mean by Neumaier's compensated sum, so that it is exact to rounding whatever the number of weights;
+    // after one shift the mean left is rounding, a second shift (rarely needed, when the mean was far above
+    // the spread) removes what the first one rounded off, and then the test below holds and nothing moves.
+    for (int shift = 0; shift < 4; ++shift) {
+        double sum = 0.0;
+        double compensation = 0.0;
+        double largest = 0.0;
+        for (const double w : weights) {
+            const double next = sum + w;
+            compensation += std::abs(sum) >= std::abs(w) ? (sum - next) + w : (w - next) + sum;
+            sum = next;
+            largest = std::max(largest, std::abs(w));
+        }
+        const double mean = (sum + compensation) / static_cast<double>(weights.size());
+        if (!(std::abs(mean) > 16.0 * std::numeric_limits<double>::epsilon() * largest)) return;
+        for (double& w : weights) w -= mean;
+    }
 }
 
 }  // namespace detail
@@ -130,7 +149,6 @@ OtResult OtSolver::solve(std::span<const Vec2> sites, std::span<const double> ta
     OtResult result = def.solver.method == OtMethod::newton
                           ? detail::solve_newton(problem, std::move(weights), *workspace_->newton)
                           : detail::solve_lbfgs(problem, std::move(weights));
-    detail::apply_gauge(result.weights, def.free_surface);
     result.profile.total_ms = watch.milliseconds();
     return result;
 }
