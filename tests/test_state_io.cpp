@@ -20,48 +20,82 @@ TEST_CASE("state dumps read back bit for bit", "[state_io]") {
     otfluid::StateDump dump;
     Random random(11);
     for (int i = 0; i < 5; ++i) {
-        dump.positions.push_back({random.uniform(), random.uniform()});
-        dump.velocities.push_back({random.uniform(-1, 1), random.uniform(-1, 1)});
-        dump.fluid.push_back(i % 2);
-        dump.weights.push_back(random.uniform(-1e-3, 1e-3));
+        dump.state.positions.push_back({random.uniform(), random.uniform()});
+        dump.state.velocities.push_back({random.uniform(-1, 1), random.uniform(-1, 1)});
+        dump.state.fluid.push_back(i % 2);
+        dump.state.weights.push_back(random.uniform(-1e-3, 1e-3));
         dump.areas.push_back(random.uniform(0.01, 0.02));
         dump.centroids.push_back({random.uniform(), random.uniform()});
         dump.target_areas.push_back(0.015);
     }
+    dump.state.step = 7;
+    dump.state.time = 7 * 0.01;
     dump.free_surface = true;
     otfluid::write_state_dump(folder / "s.csv", dump);
+    CHECK(read_text(folder / "s.csv").rfind("# free_surface=true\n# step=7\n# time=0.07\nid,fluid,x,y,vx,vy,weight,area,", 0) == 0);
     const otfluid::StateDump back = otfluid::read_state_dump(folder / "s.csv");
-    CHECK(back.positions == dump.positions);
-    CHECK(back.velocities == dump.velocities);
-    CHECK(back.fluid == dump.fluid);
-    CHECK(back.weights == dump.weights);
+    CHECK(back.state.positions == dump.state.positions);
+    CHECK(back.state.velocities == dump.state.velocities);
+    CHECK(back.state.fluid == dump.state.fluid);
+    CHECK(back.state.weights == dump.state.weights);
+    CHECK(back.state.step == 7);
+    CHECK(back.state.time == 7 * 0.01);
     CHECK(back.areas == dump.areas);
     CHECK(back.centroids == dump.centroids);
     CHECK(back.target_areas == dump.target_areas);
     CHECK(back.free_surface);
-    const otfluid::State state = otfluid::state_from_dump(back, 2, 7, 0.01);
-    CHECK(state.fluid == dump.fluid);
-    CHECK(state.weights == dump.weights);
+    const otfluid::State state = otfluid::state_from_dump(back, 2);
+    CHECK(state.fluid == dump.state.fluid);
+    CHECK(state.weights == dump.state.weights);
     CHECK(state.step == 7);
     CHECK(state.time == 7 * 0.01);
-    CHECK_THROWS_AS(otfluid::state_from_dump(back, 1, 0, 0.01), otfluid::Error);
+    CHECK_THROWS_AS(otfluid::state_from_dump(back, 1), otfluid::Error);
 
-    dump.weights[2] = std::nan("");
+    dump.state.weights[2] = std::nan("");
     CHECK_FALSE(dump.complete_and_finite());
     CHECK_THROWS_AS(otfluid::write_state_dump(folder / "t.csv", dump), otfluid::Error);
     CHECK_FALSE(fs::exists(folder / "t.csv"));
-
-    write_text(folder / "bad.csv", "id,fluid,x,y,vx,vy,weight,area,centroid_x,centroid_y,target_area\n"
-                                   "0,0,0.5,0.5,0,0,0,0.1,0.5,0.5,0.1\n"
-                                   "2,0,0.5,0.5,0,0,0,0.1,0.5,0.5,0.1\n");
-    try {
-        otfluid::read_state_dump(folder / "bad.csv");
-        FAIL("no error");
-    } catch (const otfluid::Error& e) {
-        CHECK_THAT(e.what(), Contains("bad.csv:3") && Contains("id"));
-    }
+    dump.state.weights[2] = 0.0;
+    dump.state.time = std::nan("");
+    CHECK_FALSE(dump.complete_and_finite());
+    dump.state.time = 0.07;
+    dump.state.velocities.pop_back();
+    CHECK_FALSE(dump.complete_and_finite());
 }
 
+TEST_CASE("a malformed state dump names the file, the line and what is wrong", "[state_io]") {
+    const fs::path folder = scratch_folder("state_io", "malformed");
+    const std::string header = "id,fluid,x,y,vx,vy,weight,area,centroid_x,centroid_y,target_area\n";
+    const std::string row0 = "0,0,0.5,0.5,0,0,0,0.1,0.5,0.5,0.1\n";
+    struct Case {
+        std::string text;
+        std::vector<std::string> message;
+    };
+    const std::vector<Case> cases = {
+        {"# step=1\n# time=0.1\n" + header + row0 + "2,0,0.5,0.5,0,0,0,0.1,0.5,0.5,0.1\n", {"bad.csv:5", "id"}},
+        {"# step=1\n# time=0.1\n" + header + "0,-1,0.5,0.5,0,0,0,0.1,0.5,0.5,0.1\n", {"bad.csv:4", "fluid", "-1"}},
+        {"# step=1\n# time=0.1\n" + header + "0,0.5,0.5,0.5,0,0,0,0.1,0.5,0.5,0.1\n", {"bad.csv:4", "fluid", "not an integer"}},
+        {"# step=1\n# time=0.1\n" + header + "0,0,0.5,0.5,0,0,0,0.1,0.5,0.5,0\n", {"target_area", "positive"}},
+        {"# step=1\n# time=0.1\n" + header + "0,0,0.5,0.5,0,0,0,-0.1,0.5,0.5,0.1\n", {"area", "negative"}},
+        {"# time=0.1\n" + header + row0, {"bad.csv", "# step="}},
+        {"# step=1\n" + header + row0, {"bad.csv", "# time="}},
+        {"# step=-1\n# time=0.1\n" + header + row0, {"step", "-1", "non-negative integer"}},
+        {"# step=1\n# time=nan\n" + header + row0, {"time", "nan", "finite"}},
+        {"# step=1\n# time=0.1\n# free_surface=yes\n" + header + row0, {"free_surface", "yes"}},
+        {"# step=1\n# time=0.1\nid,fluid,x,y,vx,vy,area,centroid_x,centroid_y,target_area\n", {"no column \"weight\""}},
+        {"# step=1\n# time=0.1\n" + header, {"no particles"}},
+    };
+    for (const Case& c : cases) {
+        INFO(c.text);
+        write_text(folder / "bad.csv", c.text);
+        try {
+            (void)otfluid::read_state_dump(folder / "bad.csv");
+            FAIL("no error");
+        } catch (const otfluid::Error& e) {
+            for (const std::string& part : c.message) CHECK_THAT(e.what(), Contains(part));
+        }
+    }
+}
 
 namespace {
 
@@ -97,8 +131,8 @@ TEST_CASE("a stepper started from a dump continues bit for bit", "[state_io]") {
                 for (int k = 0; k < 3; ++k) REQUIRE(uninterrupted.step().ok());
                 otfluid::write_state_dump(folder / "dump.csv", otfluid::make_state_dump(uninterrupted));
                 const otfluid::StateDump dump = otfluid::read_state_dump(folder / "dump.csv");
-                otfluid::Stepper resumed(simulation.stepper,
-                                         otfluid::state_from_dump(dump, scene.fluids.size(), 3, scene.simulation.dt));
+                CHECK(dump.state.step == 3);
+                otfluid::Stepper resumed(simulation.stepper, otfluid::state_from_dump(dump, scene.fluids.size()));
                 require_same(uninterrupted, resumed);
                 for (int k = 0; k < 3; ++k) {
                     REQUIRE(uninterrupted.step().ok());

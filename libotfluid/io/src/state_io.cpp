@@ -1,70 +1,212 @@
 // State dumps as CSV: written with format_double (shortest round-trip form) and read with read_csv, so a
-// dump read back is the same state bit for bit.
+// dump read back is the same state bit for bit. The columns of the state are those of visit_state_fields
+// (stepper.hpp), walked the same way by the writer and the reader; the solve's cells and the targets follow.
 #include "otfluid/state_io.hpp"
 
-#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <string_view>
 #include <system_error>
+#include <type_traits>
 
-#include "otfluid/files.hpp"
 #include "otfluid/csv.hpp"
 #include "otfluid/error.hpp"
+#include "otfluid/files.hpp"
+#include "otfluid/format.hpp"
 
 namespace otfluid {
 
 namespace {
 
-constexpr std::array<std::string_view, 11> dump_columns = {
-    "id", "fluid", "x", "y", "vx", "vy", "weight", "area", "centroid_x", "centroid_y", "target_area"};
+// "Everything in State is dumped": the number of fields of the aggregate State (each initialiser slot is
+// tried with a value convertible to anything) against the number visit_state_fields lists.
+struct AnyField {
+    template <class T>
+    constexpr operator T&() const noexcept;
+};
+template <class T, class... Fields>
+constexpr std::size_t aggregate_field_count() {
+    if constexpr (requires { T{Fields{}..., AnyField{}}; }) return aggregate_field_count<T, Fields..., AnyField>();
+    else return sizeof...(Fields);
+}
+constexpr std::size_t dumped_field_count() {
+    State state;
+    std::size_t count = 0;
+    visit_state_fields(state, [&](auto&&...) { ++count; });
+    return count;
+}
+static_assert(aggregate_field_count<State>() == dumped_field_count(),
+              "every field of otfluid::State must be listed in visit_state_fields (stepper.hpp): everything in "
+              "State is dumped, so that a run resumed from a dump continues bit for bit");
+
+// The solve's cells and the targets, after the state's columns.
+constexpr std::string_view area_column = "area";
+constexpr std::string_view centroid_x_column = "centroid_x";
+constexpr std::string_view centroid_y_column = "centroid_y";
+constexpr std::string_view target_column = "target_area";
 
 constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 
-bool finite(Vec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
+// A visitor of visit_state_fields from one lambda per arity: (x, y, Vec2 field) and (name, other field).
+template <class... Lambdas>
+struct Overloaded : Lambdas... {
+    using Lambdas::operator()...;
+};
 
-template <class T, class Finite>
-bool all_of_size(const std::vector<T>& values, std::size_t n, Finite is_finite) {
+template <class T>
+constexpr bool is_per_particle = false;
+template <class T>
+constexpr bool is_per_particle<std::vector<T>> = true;
+
+bool finite(double v) { return std::isfinite(v); }
+bool finite(Vec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
+bool finite(int) { return true; }
+bool finite(long) { return true; }
+
+template <class T>
+bool complete(const std::vector<T>& values, std::size_t n) {
     if (values.size() != n) return false;
     for (const T& v : values)
-        if (!is_finite(v)) return false;
+        if (!finite(v)) return false;
     return true;
 }
 
-// A cell that must hold an integer (written by std::to_string); `what` names the column in messages.
-long whole_number(double value, const CsvTable& table, std::size_t row, std::string_view what) {
+// The names of the columns: "id", the state's per-particle fields, the cells and targets.
+std::vector<std::string_view> column_names(const State& state) {
+    std::vector<std::string_view> names{"id"};
+    visit_state_fields(state, Overloaded{[&](std::string_view x, std::string_view y, const std::vector<Vec2>&) {
+                                             names.push_back(x);
+                                             names.push_back(y);
+                                         },
+                                         [&](std::string_view name, const auto& field) {
+                                             if constexpr (is_per_particle<std::remove_cvref_t<decltype(field)>>)
+                                                 names.push_back(name);
+                                         }});
+    for (const std::string_view name : {area_column, centroid_x_column, centroid_y_column, target_column})
+        names.push_back(name);
+    return names;
+}
+
+// A CSV cell or comment value that must hold an integer (written by std::to_string).
+long whole_number(double value, const std::string& where, std::string_view what) {
     if (value != std::floor(value) || std::abs(value) > 1e15)
-        throw Error(table.source.string() + ":" + std::to_string(table.line_numbers[row]) + ": column \"" +
-                    std::string(what) + "\": " + format_double(value) + " is not an integer");
+        throw Error(where + std::string(what) + ": " + format_double(value) + " is not an integer");
     return static_cast<long>(value);
 }
+
+class DumpReader {
+public:
+    explicit DumpReader(const std::filesystem::path& file) : table_(read_csv(file)), name_(file.string()) {}
+
+    StateDump read() {
+        StateDump dump;
+        for (const std::string_view column : column_names(dump.state))
+            if (table_.column_index(column) < 0) {
+                std::string all;
+                for (const std::string_view c : column_names(dump.state)) {
+                    if (!all.empty()) all += ',';
+                    all += c;
+                }
+                throw Error(name_ + ": no column \"" + std::string(column) + "\" (a state dump has the columns " + all + ")");
+            }
+        if (table_.rows.empty()) throw Error(name_ + ": no particles");
+        if (const auto found = table_.comments.find("free_surface"); found != table_.comments.end()) {
+            if (found->second != "true" && found->second != "false")
+                throw Error(name_ + ": the free_surface line: \"" + found->second + "\" is not true or false");
+            dump.free_surface = found->second == "true";
+        }
+        const std::vector<double> ids = table_.column("id");
+        for (std::size_t r = 0; r < ids.size(); ++r)
+            if (whole_number(ids[r], line(r), "column \"id\"") != static_cast<long>(r))
+                throw Error(line(r) + "column \"id\": " + format_double(ids[r]) + " where " + std::to_string(r) +
+                            " was expected (rows are in particle order, from 0)");
+        visit_state_fields(dump.state, [&](std::string_view name, auto&... rest) { read_field(name, rest...); });
+        for (std::size_t r = 0; r < dump.state.fluid.size(); ++r)
+            if (dump.state.fluid[r] < 0)
+                throw Error(line(r) + "column \"fluid\": " + std::to_string(dump.state.fluid[r]) + " is not a fluid index");
+        dump.areas = table_.column(area_column);
+        for (std::size_t r = 0; r < dump.areas.size(); ++r)
+            if (dump.areas[r] < 0.0)
+                throw Error(line(r) + "column \"area\": " + format_double(dump.areas[r]) + " is negative");
+        read_field(centroid_x_column, centroid_y_column, dump.centroids);
+        dump.target_areas = table_.column(target_column);
+        for (std::size_t r = 0; r < dump.target_areas.size(); ++r)
+            if (!(dump.target_areas[r] > 0.0))
+                throw Error(line(r) + "column \"target_area\": " + format_double(dump.target_areas[r]) +
+                            " must be positive");
+        return dump;
+    }
+
+private:
+    std::string line(std::size_t row) const { return name_ + ":" + std::to_string(table_.line_numbers[row]) + ": "; }
+
+    void read_field(std::string_view name, std::vector<double>& values) { values = table_.column(name); }
+    void read_field(std::string_view name, std::vector<int>& values) {
+        const std::vector<double> cells = table_.column(name);
+        values.clear();
+        for (std::size_t r = 0; r < cells.size(); ++r) {
+            const long value = whole_number(cells[r], line(r), "column \"" + std::string(name) + "\"");
+            if (value < std::numeric_limits<int>::min() || value > std::numeric_limits<int>::max())
+                throw Error(line(r) + "column \"" + std::string(name) + "\": " + std::to_string(value) + " is out of range");
+            values.push_back(static_cast<int>(value));
+        }
+    }
+    void read_field(std::string_view x, std::string_view y, std::vector<Vec2>& values) {
+        const std::vector<double> xs = table_.column(x);
+        const std::vector<double> ys = table_.column(y);
+        values.clear();
+        for (std::size_t r = 0; r < xs.size(); ++r) values.push_back({xs[r], ys[r]});
+    }
+    // A scalar of the state: its "# name=value" line.
+    template <class Scalar>
+        requires std::is_arithmetic_v<Scalar>
+    void read_field(std::string_view name, Scalar& value) {
+        const auto found = table_.comments.find(std::string(name));
+        if (found == table_.comments.end())
+            throw Error(name_ + ": no \"# " + std::string(name) + "=\" line (a state dump states its step and time)");
+        const std::string& text = found->second;
+        const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+        const bool whole = error == std::errc{} && end == text.data() + text.size();
+        bool valid = whole;
+        if constexpr (std::is_floating_point_v<Scalar>) valid = whole && std::isfinite(value);
+        else valid = whole && value >= 0;
+        if (!valid)
+            throw Error(name_ + ": the " + std::string(name) + " line: \"" + text + "\" is not " +
+                        (std::is_floating_point_v<Scalar> ? "a finite number" : "a non-negative integer"));
+    }
+
+    CsvTable table_;
+    std::string name_;
+};
 
 }  // namespace
 
 bool StateDump::complete_and_finite() const {
     const std::size_t n = size();
-    const auto finite_double = [](double v) { return std::isfinite(v); };
-    const auto finite_vec = [](Vec2 v) { return finite(v); };
-    const auto any_int = [](int) { return true; };
-    return all_of_size(positions, n, finite_vec) && all_of_size(velocities, n, finite_vec) &&
-           all_of_size(fluid, n, any_int) && all_of_size(weights, n, finite_double) &&
-           all_of_size(areas, n, finite_double) && all_of_size(centroids, n, finite_vec) &&
-           all_of_size(target_areas, n, finite_double);
+    bool all = true;
+    visit_state_fields(state, Overloaded{[&](std::string_view, std::string_view, const std::vector<Vec2>& field) {
+                                             all = all && complete(field, n);
+                                         },
+                                         [&](std::string_view, const auto& field) {
+                                             if constexpr (is_per_particle<std::remove_cvref_t<decltype(field)>>)
+                                                 all = all && complete(field, n);
+                                             else
+                                                 all = all && finite(field);
+                                         }});
+    return all && complete(areas, n) && complete(centroids, n) && complete(target_areas, n);
 }
 
 StateDump make_state_dump(const Stepper& stepper) {
-    const State& state = stepper.state();
     const OtResult& solve = stepper.solve();
-    const std::size_t n = state.positions.size();
+    const std::size_t n = stepper.state().positions.size();
     StateDump dump;
-    dump.positions = state.positions;
-    dump.velocities = state.velocities;
-    dump.fluid = state.fluid;
+    dump.state = stepper.state();
+    // The same weights after a converged solve; after a failed one, its last iterate shows how it failed.
+    if (!solve.weights.empty()) dump.state.weights = solve.weights;
+    dump.state.weights.resize(n, nan);
     dump.target_areas = stepper.def().target_areas;
-    dump.weights = solve.weights;
-    dump.weights.resize(n, nan);
     dump.areas.assign(n, nan);
     dump.centroids.assign(n, Vec2{nan, nan});
     for (std::size_t i = 0; i < n && i < solve.diagram.cells.size(); ++i) {
@@ -81,21 +223,44 @@ std::string format_state_dump(const StateDump& dump) {
     std::string out;
     out.reserve(160 * (dump.size() + 1));
     if (dump.free_surface) out += "# free_surface=true\n";
-    for (std::size_t c = 0; c < dump_columns.size(); ++c) {
+    // The state's scalars as "# name=value" lines.
+    visit_state_fields(dump.state, Overloaded{[](std::string_view, std::string_view, const std::vector<Vec2>&) {},
+                                              [&](std::string_view name, const auto& field) {
+                                                  using Field = std::remove_cvref_t<decltype(field)>;
+                                                  if constexpr (std::is_integral_v<Field>)
+                                                      out += "# " + std::string(name) + "=" + std::to_string(field) + "\n";
+                                                  else if constexpr (std::is_floating_point_v<Field>)
+                                                      out += "# " + std::string(name) + "=" + format_double(field) + "\n";
+                                              }});
+    const std::vector<std::string_view> names = column_names(dump.state);
+    for (std::size_t c = 0; c < names.size(); ++c) {
         if (c > 0) out += ',';
-        out += dump_columns[c];
+        out += names[c];
     }
     out += '\n';
+    const auto cell = [&out](double value) {
+        out += ',';
+        out += format_double(value);
+    };
     for (std::size_t i = 0; i < dump.size(); ++i) {
         out += std::to_string(i);
-        out += ',';
-        out += std::to_string(dump.fluid[i]);
-        for (const double value : {dump.positions[i].x, dump.positions[i].y, dump.velocities[i].x, dump.velocities[i].y,
-                                   dump.weights[i], dump.areas[i], dump.centroids[i].x, dump.centroids[i].y,
-                                   dump.target_areas[i]}) {
-            out += ',';
-            out += format_double(value);
-        }
+        visit_state_fields(dump.state, Overloaded{[&](std::string_view, std::string_view, const std::vector<Vec2>& field) {
+                                                      cell(field[i].x);
+                                                      cell(field[i].y);
+                                                  },
+                                                  [&](std::string_view, const auto& field) {
+                                                      using Field = std::remove_cvref_t<decltype(field)>;
+                                                      if constexpr (std::is_same_v<Field, std::vector<int>>) {
+                                                          out += ',';
+                                                          out += std::to_string(field[i]);
+                                                      } else if constexpr (is_per_particle<Field>) {
+                                                          cell(field[i]);
+                                                      }
+                                                  }});
+        cell(dump.areas[i]);
+        cell(dump.centroids[i].x);
+        cell(dump.centroids[i].y);
+        cell(dump.target_areas[i]);
         out += '\n';
     }
     return out;
@@ -105,58 +270,7 @@ void write_state_dump(const std::filesystem::path& file, const StateDump& dump) 
     write_file_atomically(file, format_state_dump(dump));
 }
 
-StateDump read_state_dump(const std::filesystem::path& file) {
-    const CsvTable table = read_csv(file);
-    const std::string name = file.string();
-    for (const std::string_view column : dump_columns)
-        if (table.column_index(column) < 0)
-            throw Error(name + ": no column \"" + std::string(column) + "\" (a state dump has the columns id,fluid,x,y,"
-                        "vx,vy,weight,area,centroid_x,centroid_y,target_area)");
-    if (table.rows.empty()) throw Error(name + ": no particles");
-
-    StateDump dump;
-    if (const auto found = table.comments.find("free_surface"); found != table.comments.end()) {
-        if (found->second != "true" && found->second != "false")
-            throw Error(name + ": the free_surface line: \"" + found->second + "\" is not true or false");
-        dump.free_surface = found->second == "true";
-    }
-
-    const auto at = [&](std::string_view column) {
-        return static_cast<std::size_t>(table.column_index(column));
-    };
-    const std::size_t id = at("id"), fluid = at("fluid"), x = at("x"), y = at("y"), vx = at("vx"), vy = at("vy"),
-                      weight = at("weight"), area = at("area"), cx = at("centroid_x"), cy = at("centroid_y"),
-                      target = at("target_area");
-    const std::size_t n = table.rows.size();
-    dump.positions.reserve(n);
-    dump.velocities.reserve(n);
-    dump.fluid.reserve(n);
-    dump.weights.reserve(n);
-    dump.areas.reserve(n);
-    dump.centroids.reserve(n);
-    dump.target_areas.reserve(n);
-    for (std::size_t r = 0; r < n; ++r) {
-        const std::vector<double>& row = table.rows[r];
-        const std::string line = name + ":" + std::to_string(table.line_numbers[r]) + ": ";
-        if (whole_number(row[id], table, r, "id") != static_cast<long>(r))
-            throw Error(line + "column \"id\": " + format_double(row[id]) + " where " + std::to_string(r) +
-                        " was expected (rows are in particle order, from 0)");
-        const long f = whole_number(row[fluid], table, r, "fluid");
-        if (f < 0 || f > std::numeric_limits<int>::max())
-            throw Error(line + "column \"fluid\": " + std::to_string(f) + " is not a fluid index");
-        if (!(row[target] > 0.0))
-            throw Error(line + "column \"target_area\": " + format_double(row[target]) + " must be positive");
-        if (row[area] < 0.0) throw Error(line + "column \"area\": " + format_double(row[area]) + " is negative");
-        dump.positions.push_back({row[x], row[y]});
-        dump.velocities.push_back({row[vx], row[vy]});
-        dump.fluid.push_back(static_cast<int>(f));
-        dump.weights.push_back(row[weight]);
-        dump.areas.push_back(row[area]);
-        dump.centroids.push_back({row[cx], row[cy]});
-        dump.target_areas.push_back(row[target]);
-    }
-    return dump;
-}
+StateDump read_state_dump(const std::filesystem::path& file) { return DumpReader(file).read(); }
 
 std::string state_dump_name(long step) {
     char name[48];
@@ -164,20 +278,14 @@ std::string state_dump_name(long step) {
     return name;
 }
 
-State state_from_dump(const StateDump& dump, std::size_t fluid_count, long step, double dt) {
+State state_from_dump(const StateDump& dump, std::size_t fluid_count) {
     if (fluid_count == 0) throw Error("state from dump: the scene has no fluid");
-    State state;
-    state.positions = dump.positions;
-    state.velocities = dump.velocities;
-    for (std::size_t i = 0; i < dump.fluid.size(); ++i)
-        if (dump.fluid[i] < 0 || static_cast<std::size_t>(dump.fluid[i]) >= fluid_count)
-            throw Error("state from dump: particle " + std::to_string(i) + " has fluid " + std::to_string(dump.fluid[i]) +
-                        " but the scene has " + std::to_string(fluid_count) + " fluid(s)");
-    state.fluid = dump.fluid;
-    state.weights = dump.weights;
-    state.step = step;
-    state.time = static_cast<double>(step) * dt;
-    return state;
+    for (std::size_t i = 0; i < dump.state.fluid.size(); ++i)
+        if (dump.state.fluid[i] < 0 || static_cast<std::size_t>(dump.state.fluid[i]) >= fluid_count)
+            throw Error("state from dump: particle " + std::to_string(i) + " has fluid " +
+                        std::to_string(dump.state.fluid[i]) + " but the scene has " + std::to_string(fluid_count) +
+                        " fluid(s)");
+    return dump.state;
 }
 
 }  // namespace otfluid

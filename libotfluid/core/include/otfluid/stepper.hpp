@@ -10,7 +10,9 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <concepts>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -43,7 +45,9 @@ inline OtDef ot_def(const StepperDef& def, bool keep_boundaries = false) {
     return ot;
 }
 
-// The full state; together with StepperDef it determines the rest of the run bit for bit.
+// The full state; together with StepperDef it determines the rest of the run bit for bit. Everything in
+// State is dumped (otfluid/state_io.hpp), which is what lets a run resume from a dump: a new field is
+// listed in visit_state_fields below, and the dump code checks at compile time that every field is.
 struct State {
     std::vector<Vec2> positions;
     std::vector<Vec2> velocities;
@@ -52,6 +56,19 @@ struct State {
     long step = 0;
     double time = 0.0;
 };
+
+// Every field of State with its name in a dump: v(column, field) for a per-particle vector of numbers,
+// v(column_x, column_y, field) for one of Vec2, v(name, field) for a scalar (a "# name=value" line).
+template <class S, class Visitor>
+    requires std::same_as<std::remove_const_t<S>, State>
+constexpr void visit_state_fields(S& state, Visitor&& v) {
+    v("fluid", state.fluid);
+    v("x", "y", state.positions);
+    v("vx", "vy", state.velocities);
+    v("weight", state.weights);
+    v("step", state.step);
+    v("time", state.time);
+}
 
 // What a step is asked to produce besides the next state.
 struct StepOptions {
