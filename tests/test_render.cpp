@@ -1,9 +1,11 @@
 // Pictures: the rasteriser on hand-built diagrams (image size, orientation, areas by pixel count, arcs,
 // shading), the palette, and the PNG and GIF files decoded again with libpng and giflib.
 #include <png.h>
+#include <sys/resource.h>
 #include <gif_lib.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -19,6 +21,9 @@
 #include "otfluid/files.hpp"
 #include "otfluid/render.hpp"
 #include "support.hpp"
+
+using otfluid::test::read_text;
+using otfluid::test::write_text;
 
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
@@ -414,6 +419,110 @@ TEST_CASE("GifWriter: the destructor finishes the file", "[render]") {
 
     CHECK_THROWS_WITH(otfluid::GifWriter(folder / "missing" / "x.gif", 10, 10, 2), Contains("x.gif"));
     CHECK_THROWS_AS(otfluid::GifWriter(folder / "bad.gif", 0, 10, 2), otfluid::Error);
+}
+
+namespace {
+
+// Frames that differ from one to the next (the fluid index colours the cells), at 60 px.
+std::vector<otfluid::Image> numbered_frames(int count) {
+    std::vector<otfluid::Image> frames;
+    for (int k = 0; k < count; ++k) {
+        otfluid::RenderDef def = def_of(60);
+        def.label = "step " + std::to_string(k);
+        const std::vector<int> fluid{k % 5, (k + 2) % 5};
+        frames.push_back(otfluid::render_diagram(two_halves(), wide_box, two_sites, fluid, {}, def));
+    }
+    return frames;
+}
+
+}  // namespace
+
+TEST_CASE("GifWriter: each frame is on disk when add_frame returns", "[render]") {
+    const fs::path folder = scratch_folder("gif_flushed");
+    const fs::path file = folder / "live.gif";
+    const std::vector<otfluid::Image> frames = numbered_frames(3);
+    otfluid::GifWriter writer(file, frames[0].width, frames[0].height, 4);
+    CHECK(otfluid::gif_complete_frames(otfluid::temporary_path_for(file)) == 0);
+    for (int k = 0; k < 3; ++k) {
+        writer.add_frame(frames[k]);
+        // What a writer killed now would leave: every frame added so far, complete.
+        CHECK(otfluid::gif_complete_frames(otfluid::temporary_path_for(file)) == k + 1);
+    }
+    writer.finish();
+    CHECK(otfluid::gif_complete_frames(file) == 3);
+}
+
+TEST_CASE("GifWriter: an animation continued from an earlier file is byte for byte the uninterrupted one", "[render]") {
+    const fs::path folder = scratch_folder("gif_continue");
+    const std::vector<otfluid::Image> frames = numbered_frames(6);
+    const int width = frames[0].width;
+    const int height = frames[0].height;
+    {
+        otfluid::GifWriter whole(folder / "whole.gif", width, height, 3);
+        for (const auto& frame : frames) whole.add_frame(frame);
+    }
+    const std::string expected = read_text(folder / "whole.gif");
+    CHECK(otfluid::gif_complete_frames(folder / "whole.gif") == 6);
+
+    // From a finished file with more frames than needed (a run that went further, or ended with an extra
+    // frame of its final state), and from files cut off anywhere (a killed writer): the complete frames count.
+    for (int keep = 0; keep <= 6; ++keep) {
+        INFO("keep " << keep);
+        const fs::path continued = folder / "continued.gif";
+        {
+            otfluid::GifWriter writer(continued, width, height, 3, {folder / "whole.gif", keep});
+            CHECK(writer.frame_count() == keep);
+            for (int k = keep; k < 6; ++k) writer.add_frame(frames[k]);
+        }
+        CHECK(read_text(continued) == expected);
+    }
+    for (const std::size_t cut : {expected.size() / 2, expected.size() - 1, std::size_t{900}}) {
+        INFO("cut at " << cut);
+        write_text(folder / "cut.gif", expected.substr(0, cut));
+        const int complete = otfluid::gif_complete_frames(folder / "cut.gif");
+        if (cut == expected.size() - 1) CHECK(complete == 6);   // only the trailer is missing
+        else CHECK(complete < 6);
+        {
+            otfluid::GifWriter writer(folder / "continued.gif", width, height, 3, {folder / "cut.gif", complete});
+            for (int k = complete; k < 6; ++k) writer.add_frame(frames[k]);
+        }
+        CHECK(read_text(folder / "continued.gif") == expected);
+        CHECK_THROWS_WITH(otfluid::GifWriter(folder / "more.gif", width, height, 3, {folder / "cut.gif", complete + 1}),
+                          Contains("cut.gif") && Contains("complete frames"));
+        CHECK_FALSE(fs::exists(otfluid::temporary_path_for(folder / "more.gif")));
+    }
+    // Another frame delay or size is another header: refused, nothing left behind.
+    CHECK_THROWS_WITH(otfluid::GifWriter(folder / "other.gif", width, height, 4, {folder / "whole.gif", 2}),
+                      Contains("another image size, palette or frame delay"));
+    CHECK_THROWS_WITH(otfluid::GifWriter(folder / "other.gif", width + 1, height, 3, {folder / "whole.gif", 2}),
+                      Contains("another image size"));
+    write_text(folder / "not.gif", "PNG\n");
+    CHECK_THROWS_WITH(otfluid::GifWriter(folder / "other.gif", width, height, 3, {folder / "not.gif", 0}),
+                      Contains("not a GIF"));
+    CHECK_THROWS_WITH(otfluid::gif_complete_frames(folder / "missing.gif"), Contains("missing.gif"));
+    CHECK_FALSE(fs::exists(folder / "other.gif"));
+    CHECK_FALSE(fs::exists(otfluid::temporary_path_for(folder / "other.gif")));
+}
+
+TEST_CASE("GifWriter: after a failed write, finish reports it and leaves no file", "[render]") {
+    const fs::path folder = scratch_folder("gif_failed");
+    const fs::path file = folder / "lost.gif";
+    const std::vector<otfluid::Image> frames = numbered_frames(2);
+    otfluid::GifWriter writer(file, frames[0].width, frames[0].height, 4);
+    writer.add_frame(frames[0]);
+    // A full disk, as a file size limit just above what is written (SIGXFSZ ignored: the write fails).
+    rlimit saved{};
+    REQUIRE(::getrlimit(RLIMIT_FSIZE, &saved) == 0);
+    const auto previous = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit small = saved;
+    small.rlim_cur = static_cast<rlim_t>(fs::file_size(otfluid::temporary_path_for(file)) + 64);
+    REQUIRE(::setrlimit(RLIMIT_FSIZE, &small) == 0);
+    CHECK_THROWS_WITH(writer.add_frame(frames[1]), Contains("lost.gif") && Contains("failed"));
+    REQUIRE(::setrlimit(RLIMIT_FSIZE, &saved) == 0);
+    std::signal(SIGXFSZ, previous);
+    CHECK_THROWS_WITH(writer.finish(), Contains("lost.gif") && Contains("abandoned"));
+    CHECK_FALSE(fs::exists(file));
+    CHECK_FALSE(fs::exists(otfluid::temporary_path_for(file)));
 }
 
 TEST_CASE("render: a label is drawn in the top-left corner on a white ground", "[render]") {

@@ -56,17 +56,33 @@ Image render_diagram(const PowerDiagram& diagram, const Box& box, std::span<cons
 // A colour-mapped (palette) PNG of the image, written atomically. Throws otfluid::Error.
 void write_png(const Image& image, const std::filesystem::path& file);
 
+// Where a GifWriter goes on from: the first `frames` frames of a GIF that a GifWriter of the same size and
+// delay wrote (a finished file, or the temporary file of a writer that was killed), copied byte for byte.
+struct GifContinuation {
+    std::filesystem::path source;
+    int frames = 0;
+};
+
 // An animated GIF89a written frame by frame to a temporary file and renamed into place by finish()
-// (also called by the destructor), so memory stays flat and a failed run still gets its animation.
+// (also called by the destructor), so memory stays flat and a failed run still gets its animation. Each
+// frame reaches the file (one write) before add_frame returns, so a writer that is killed leaves a
+// temporary file whose complete frames a new writer can continue from; GIF frames are encoded each on its
+// own, so a continued animation is byte for byte the one a single writer would have made.
 class GifWriter {
 public:
     GifWriter(const std::filesystem::path& file, int width, int height, int delay_centiseconds);
+    // Starts with the first continuation.frames frames of continuation.source; throws otfluid::Error if
+    // that file has fewer complete frames, or another size, palette or delay.
+    GifWriter(const std::filesystem::path& file, int width, int height, int delay_centiseconds,
+              const GifContinuation& continuation);
     GifWriter(const GifWriter&) = delete;
     GifWriter& operator=(const GifWriter&) = delete;
     ~GifWriter();
 
     void add_frame(const Image& image);   // same size as the writer; throws otfluid::Error
-    void finish();                        // idempotent
+    // Writes the trailer and renames the file into place; idempotent. Throws otfluid::Error if that fails,
+    // or if an earlier write failed (the temporary file is then gone and there is no animation).
+    void finish();
     int frame_count() const { return frames_; }
 
 private:
@@ -74,6 +90,10 @@ private:
     std::unique_ptr<Impl> impl_;          // giflib's handle lives in the .cpp
     int frames_ = 0;
 };
+
+// The number of complete frames of a GIF file (a finished one, or one cut off in the middle of a frame).
+// Throws otfluid::Error if it cannot be read or does not start as a GIF.
+int gif_complete_frames(const std::filesystem::path& file);
 
 // Centiseconds between frames: round(100 · dt · frame_every), at least 2 (browsers slow smaller delays).
 int gif_delay_centiseconds(double dt, int frame_every);
