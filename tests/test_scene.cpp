@@ -251,6 +251,82 @@ TEST_CASE("regions: outside the box and overlaps are errors naming fluid and sha
                               "ok"));
 }
 
+TEST_CASE("limits: hostile scenes are refused while reading, before any layout work, naming key and value", "[scene]") {
+    const auto with_region = [](const std::string& region, const std::string& extra = "") {
+        return "[[fluid]]\nparticles = 50\n" + extra + "region = [" + region + "]\n";
+    };
+    const auto with_box = [](const std::string& min, const std::string& max, const std::string& region) {
+        return "[box]\nmin = " + min + "\nmax = " + max + "\n[[fluid]]\nparticles = 50\nregion = [" + region + "]\n";
+    };
+    // Areas that underflow to 0 or overflow to infinity: the particle split by area would cast a NaN quota to
+    // int (undefined behaviour, a hang in the audit).
+    CHECK_THAT(error_of(with_region("{ shape = \"disk\", centre = [0.5, 0.5], radius = 1e-200 }")),
+               Contains("fluid.0.region.0") && Contains("has area 0"));
+    CHECK_THAT(error_of(with_box("[0.0, 0.0]", "[1e200, 1e200]", "{ shape = \"disk\", centre = [1.0, 1.0], radius = 1e200 }")),
+               Contains("box") && Contains("overflows"));
+    CHECK_THAT(error_of(with_region("{ shape = \"rectangle\", min = [0.5, 0.5], max = [0.5, 0.5000000001] }")),
+               Contains("empty or inverted rectangle"));
+    // A subnormal area is positive, but no cell of it can be laid out or resolved.
+    CHECK_THAT(error_of(with_region("{ shape = \"disk\", centre = [0.5, 0.5], radius = 1e-160 }")),
+               Contains("fluid.0.particles = 50") && Contains("mean cell side"));
+    CHECK_THAT(error_of(with_region("{ shape = \"disk\", centre = [0.5, 0.5], radius = 1e-8 }")),
+               Contains("must be at least 1e-06 of the box's size"));
+    // Boxes: width overflowing a double (exit 1 in the audit, from the first diagram), corners beyond ±1e50,
+    // sides too short to be resolved at the corners' magnitude, an area that underflows.
+    CHECK_THAT(error_of(with_box("[-1e308, 0.0]", "[1e308, 1.0]", "{ shape = \"disk\", centre = [0.0, 0.5], radius = 0.2 }")),
+               Contains("bad.toml:1: box = [-1e+308, 0.0]–[1e+308, 1.0]: its width, height or area (inf) overflows a double"));
+    CHECK_THAT(error_of(with_box("[0.0, 0.0]", "[1e60, 1e60]", "{ shape = \"disk\", centre = [0.5, 0.5], radius = 0.2 }")),
+               Contains("its corners must lie within ±1e+50"));
+    CHECK_THAT(error_of(with_box("[1e15, 0.0]", "[1.0000000001e15, 1.0]", "{ shape = \"disk\", centre = [1e15, 0.5], radius = 0.01 }")),
+               Contains("its sides must be at least 1e-50 long and at least 1e-06 of its largest corner coordinate"));
+    CHECK_THAT(error_of(with_box("[0.0, 0.0]", "[1e-200, 1e-200]", "{ shape = \"disk\", centre = [5e-201, 5e-201], radius = 1e-201 }")),
+               Contains("its sides must be at least 1e-50 long"));
+    // Counts: the particle maximum comes with what the run would need; the documented ranges of the others.
+    CHECK_THAT(error_of(with_region("{ shape = \"disk\", centre = [0.5, 0.5], radius = 0.2 }"), {"fluid.0.particles=1000000000"}),
+               Contains("--set fluid.0.particles=1000000000: fluid.0.particles = 1000000000: more than the 10000000 "
+                        "particles otfluid runs (a run needs about 2.7 kB per particle: about 2700 GB for 1000000000)"));
+    CHECK_THAT(error_of(two_fluids("{ shape = \"disk\", centre = [0.3, 0.5], radius = 0.2 }",
+                                   "{ shape = \"disk\", centre = [0.7, 0.5], radius = 0.2 }"),
+                        {"fluid.0.particles=6000000", "fluid.1.particles=6000000"}),
+               Contains("fluid: the fluids have 12000000 particles in all: more than the 10000000"));
+    CHECK_THAT(error_of(scene_text() + "[solver]\nlbfgs_memory = 2000000000\n"),
+               Contains("solver.lbfgs_memory = 2000000000: must lie in [1, 1000]"));
+    CHECK_THAT(error_of(scene_text() + "[initial]\nrelax_iterations = 100000\n"),
+               Contains("initial.relax_iterations = 100000: must lie in [0, 1000]"));
+    CHECK_THAT(error_of(scene_text("steps = 99999999999999999999")), Contains("bad.toml:7"));
+    CHECK_THAT(error_of(scene_text(), {"simulation.steps=99999999999999999999"}), Contains("--set simulation.steps"));
+}
+
+TEST_CASE("limits: nesting deeper than the parser's stack allows is refused before parsing, naming the line", "[scene]") {
+    // 10⁵ dotted parts crashed toml++ (SIGSEGV, a recursion per level); every nesting form is counted.
+    const auto repeat = [](const std::string& part, int times) {
+        std::string text;
+        for (int k = 0; k < times; ++k) text += part;
+        return text;
+    };
+    const std::string nested = "tables, arrays and key parts nested";
+    CHECK_THAT(error_of("name = \"x\"\na" + repeat(".a", 100000) + " = 1\n"), Contains("bad.toml:2: " + nested + " 100001 deep"));
+    CHECK_THAT(error_of("[a" + repeat(".a", 100000) + "]\n"), Contains("bad.toml:1: " + nested + " 100001 deep"));
+    CHECK_THAT(error_of("[[a" + repeat(".a", 40) + "]]\n"), Contains("bad.toml:1: " + nested + " 42 deep"));
+    CHECK_THAT(error_of("[a" + repeat(".a", 20) + "]\nb" + repeat(".b", 20) + " = 1\n"), Contains("bad.toml:2: " + nested + " 42 deep"));
+    CHECK_THAT(error_of("x = " + repeat("[", 3000) + repeat("]", 3000) + "\n"), Contains(nested + " 3001 deep"));
+    CHECK_THAT(error_of("x = " + repeat("{ a.b = ", 20) + "1" + repeat(" }", 20) + "\n"), Contains(nested + " 41 deep"));
+    // Dots, brackets and braces inside strings and comments are not nesting.
+    CHECK_THAT(error_of("name = \"" + repeat("a.[{", 1000) + "\"\n# " + repeat("[{.", 1000) + "\n" + "\"quoted." +
+                        repeat(".", 100) + "\" = '''\n" + repeat("[", 100) + "\n'''\n"),
+               Contains("unknown key quoted"));
+    CHECK_NOTHROW(parse_scene(scene_text(), "ok.toml"));
+    // --set: the key's parts and the value's nesting, with the argument shortened in the message.
+    const std::string deep_key = "a" + repeat(".a", 60000) + "=1";
+    const std::string key_error = error_of(scene_text(), {deep_key});
+    CHECK_THAT(key_error, Contains("a key of more than 32 parts") && Contains("(120003 characters)"));
+    CHECK(key_error.size() < 300);
+    CHECK_THAT(error_of(scene_text(), {"box.min={" + repeat("a.", 40) + "a=1}"}), Contains("--set box.min=") && Contains(nested + " 42 deep"));
+    const std::string long_value = error_of(scene_text(), {"box.min=[" + repeat("1,", 50000) + "1]"});
+    CHECK_THAT(long_value, Contains("box.min") && Contains("characters)"));
+    CHECK(long_value.size() < 600);
+}
+
 TEST_CASE("regions may also be written as [[fluid.region]] tables", "[scene]") {
     const SceneDef scene = parse_scene("[[fluid]]\nname = \"a\"\n[[fluid.region]]\nshape = \"disk\"\n"
                                        "centre = [0.25, 0.25]\nradius = 0.1\n[[fluid.region]]\nshape = \"rectangle\"\n"

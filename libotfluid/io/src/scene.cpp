@@ -130,12 +130,28 @@ private:
         if (!std::isfinite(box.width()) || !std::isfinite(box.height()) || !std::isfinite(box.area()))
             fail("box", vec_text(box.min) + "–" + vec_text(box.max),
                  "its width, height or area (" + rounded_text(box.area()) + ") overflows a double");
+        // Power diagrams square distances and integrate their squares over cells (second moments, ~ side⁴):
+        // corners beyond ±1e50 or sides below 1e-50 would overflow or underflow them. Sides below 1e-6 of the
+        // corners' magnitude would leave positions in the box too few distinct doubles.
+        const double largest = std::max({std::abs(box.min.x), std::abs(box.min.y), std::abs(box.max.x), std::abs(box.max.y)});
+        const double side = std::min(box.width(), box.height());
+        if (largest > SceneLimits::max_coordinate)
+            fail("box", vec_text(box.min) + "–" + vec_text(box.max),
+                 "its corners must lie within ±" + number_text(SceneLimits::max_coordinate));
+        if (side < SceneLimits::min_side || side < SceneLimits::min_relative_side * largest)
+            fail("box", vec_text(box.min) + "–" + vec_text(box.max),
+                 "its sides must be at least " + number_text(SceneLimits::min_side) + " long and at least " +
+                     number_text(SceneLimits::min_relative_side) + " of its largest corner coordinate (" +
+                     format_number(largest) + ")");
     }
 
     ScenePlan check_fluids() const {
         if (scene_.fluids.empty()) fail_about("fluid", "a scene needs at least one [[fluid]]");
         ScenePlan plan;
         for (std::size_t f = 0; f < scene_.fluids.size(); ++f) plan.lattices.push_back(check_fluid(f));
+        if (scene_.particle_count() > SceneLimits::max_particles)
+            fail_about("fluid", "the fluids have " + std::to_string(scene_.particle_count()) + " particles in all: " +
+                                    too_many_particles(scene_.particle_count()));
         check_overlaps();
         const double volume = scene_.fluid_volume();
         const double box_area = scene_.box.area();
@@ -151,6 +167,14 @@ private:
         check_table(key, fluid);
         if (fluid.region.empty()) fail_about(dotted(key, "region"), "a fluid needs at least one shape");
         for (std::size_t s = 0; s < fluid.region.size(); ++s) check_shape(f, s);
+        // Cells far below the box's size cannot be resolved (nor laid out) in its coordinates.
+        const double cell = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
+        const double box_size = std::max(scene_.box.width(), scene_.box.height());
+        if (!(cell >= SceneLimits::min_relative_cell * box_size))
+            fail(dotted(key, "particles"), std::to_string(fluid.particles),
+                 "too many for the fluid's area " + format_number(fluid.area()) + ": the mean cell side " +
+                     rounded_text(cell) + " must be at least " + number_text(SceneLimits::min_relative_cell) +
+                     " of the box's size " + format_number(box_size));
         if (fluid.layout == Layout::hydrostatic) return hydrostatic_lattice(scene_, fluid, key, where_);
         const std::vector<int> counts = particles_per_shape(fluid);
         for (std::size_t s = 0; s < counts.size(); ++s)
@@ -248,7 +272,8 @@ std::vector<int> particles_per_shape(const FluidDef& fluid) {
     std::vector<double> remainder(fluid.region.size(), 0.0);
     int given = 0;
     for (std::size_t s = 0; s < fluid.region.size(); ++s) {
-        const double quota = static_cast<double>(fluid.particles) * fluid.region[s].area() / total;
+        // The area's share first: particles × area could overflow where the share cannot exceed 1.
+        const double quota = static_cast<double>(fluid.particles) * (fluid.region[s].area() / total);
         counts[s] = static_cast<int>(std::floor(quota));
         remainder[s] = quota - counts[s];
         given += counts[s];

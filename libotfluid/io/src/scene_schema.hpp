@@ -37,6 +37,9 @@ struct IntegerRange {
     long long lo, hi;
 };
 struct NotEmpty {};
+// A fluid's particle count: at least 1, and at most SceneLimits::max_particles (all fluids together are
+// checked against it too, in scene.cpp).
+struct ParticleCount {};
 
 inline std::string limit_text(NoLimit) { return ""; }
 inline std::string limit_text(Finite) { return "finite"; }
@@ -48,6 +51,9 @@ inline std::string limit_text(IntegerRange r) {
                                                           : std::to_string(r.lo) + " … " + std::to_string(r.hi);
 }
 inline std::string limit_text(NotEmpty) { return "not empty"; }
+inline std::string limit_text(ParticleCount) {
+    return "1 … " + std::to_string(SceneLimits::max_particles) + ", all fluids together";
+}
 
 template <class T>
 std::string violation(const T&, NoLimit) { return {}; }
@@ -72,6 +78,18 @@ std::string violation(T v, IntegerRange r) {
     return inside ? "" : "must lie in [" + std::to_string(r.lo) + ", " + std::to_string(r.hi) + "]";
 }
 inline std::string violation(const std::string& v, NotEmpty) { return v.empty() ? "must not be empty" : ""; }
+// The message of a particle count above the maximum, with what it would cost.
+inline std::string too_many_particles(long long count) {
+    return "more than the " + std::to_string(SceneLimits::max_particles) + " particles otfluid runs (a run needs about " +
+           rounded_text(SceneLimits::bytes_per_particle / 1e3, 2) + " kB per particle: about " +
+           rounded_text(static_cast<double>(count) * SceneLimits::bytes_per_particle / 1e9, 2) + " GB for " +
+           std::to_string(count) + ")";
+}
+template <std::integral T>
+std::string violation(T v, ParticleCount) {
+    if (v < 1) return "must be at least 1";
+    return static_cast<long long>(v) > SceneLimits::max_particles ? too_many_particles(v) : "";
+}
 
 // ---- Values as TOML text (the writer, messages, the key list's defaults and types).
 
@@ -130,13 +148,13 @@ void visit_fields(Def& d, Visitor&& v) {
     v("tolerance", d.tolerance, Positive{});
     v("max_evaluations", d.max_evaluations, AtLeast{1});
     v("linear_solver", d.linear_solver, NoLimit{});
-    v("lbfgs_memory", d.lbfgs_memory, AtLeast{1});
+    v("lbfgs_memory", d.lbfgs_memory, IntegerRange{1, 1000});
 }
 
 template <class Def, class Visitor>
     requires DefOf<Def, InitialDef>
 void visit_fields(Def& d, Visitor&& v) {
-    v("relax_iterations", d.relax_iterations, AtLeast{0});
+    v("relax_iterations", d.relax_iterations, IntegerRange{0, 1000});
     v("perturbation_amplitude", d.perturbation_amplitude, Finite{});
     v("perturbation_wavenumber", d.perturbation_wavenumber, AtLeast{0});
 }
@@ -159,7 +177,7 @@ template <class Def, class Visitor>
 void visit_fields(Def& d, Visitor&& v) {
     v("name", d.name, NotEmpty{});
     v("density", d.density, Positive{});
-    v("particles", d.particles, AtLeast{1});
+    v("particles", d.particles, ParticleCount{});
     v("layout", d.layout, NoLimit{});
 }
 

@@ -43,6 +43,159 @@ std::string trim(std::string_view text) {
 
 using detail::dotted;
 
+// Text the user gave, shortened for a message: a key of 10⁵ parts is not worth printing whole.
+std::string elided(std::string_view text) {
+    constexpr std::size_t keep = 100;
+    if (text.size() <= keep + 20) return std::string(text);
+    return std::string(text.substr(0, keep)) + "… (" + std::to_string(text.size()) + " characters)";
+}
+
+// The deepest nesting of tables, arrays and dotted-key parts in TOML text, and the line where it is
+// reached, without parsing it: toml++ recurses once per level while building (and destroying) the tree, so a
+// dotted key of 10⁵ parts overflows the stack before it can report anything. A scanner of the lexical
+// structure only (strings, comments, keys, brackets); whatever it sees as malformed, toml++ reports next.
+struct Nesting {
+    int depth = 0;
+    int line = 1;
+};
+
+Nesting deepest_nesting(std::string_view text) {
+    Nesting deepest;
+    int line = 1;
+    const auto reach = [&](int depth) {
+        if (depth > deepest.depth) deepest = {depth, line};
+    };
+    // The open inline tables and arrays, each with the depth of the node it is.
+    struct Open {
+        char kind;
+        int depth;
+    };
+    std::vector<Open> open;
+    int table_depth = 0;                 // of the last [table] or [[array]] header
+    enum class Expect { key, value, other } expect = Expect::key;
+    int value_depth = 0;                 // the depth of the value about to start
+    std::size_t i = 0;
+    const std::size_t n = text.size();
+    // Skips a string starting at i (basic, literal, or either multi-line form), counting its lines.
+    const auto skip_string = [&]() {
+        const char quote = text[i];
+        const bool multi = text.substr(i, 3) == std::string(3, quote);
+        i += multi ? 3 : 1;
+        while (i < n) {
+            const char c = text[i];
+            if (c == '\n') {
+                ++line;
+                if (!multi) return;   // unterminated: toml++ says so
+            }
+            if (c == '\\' && quote == '"') {
+                i += 2;
+                continue;
+            }
+            if (c == quote && (!multi || text.substr(i, 3) == std::string(3, quote))) {
+                i += multi ? 3 : 1;
+                return;
+            }
+            ++i;
+        }
+    };
+    const auto skip_comment = [&]() {
+        while (i < n && text[i] != '\n') ++i;
+    };
+    // A key (bare or quoted parts joined by dots) from i up to the character `end`: its number of parts.
+    const auto key_parts = [&](char end) {
+        int parts = 1;
+        while (i < n && text[i] != end && text[i] != '\n') {
+            if (text[i] == '"' || text[i] == '\'') {
+                skip_string();
+                continue;
+            }
+            if (text[i] == '#') break;
+            if (text[i] == '.') ++parts;
+            ++i;
+        }
+        return parts;
+    };
+    while (i < n) {
+        const char c = text[i];
+        if (c == '\n') {
+            ++line;
+            ++i;
+            if (open.empty()) expect = Expect::key;
+            continue;
+        }
+        if (c == ' ' || c == '\t' || c == '\r') {
+            ++i;
+            continue;
+        }
+        if (c == '#') {
+            skip_comment();
+            continue;
+        }
+        if (expect == Expect::key && open.empty() && c == '[') {
+            const bool array = text.substr(i, 2) == "[[";
+            i += array ? 2 : 1;
+            table_depth = key_parts(']') + (array ? 1 : 0);
+            reach(table_depth);
+            while (i < n && text[i] == ']') ++i;
+            expect = Expect::other;
+            continue;
+        }
+        if (expect == Expect::key) {
+            const int base = open.empty() ? table_depth : open.back().depth;
+            value_depth = base + key_parts('=');
+            reach(value_depth);
+            if (i < n && text[i] == '=') ++i;
+            expect = Expect::value;
+            continue;
+        }
+        if (c == '"' || c == '\'') {
+            skip_string();
+            expect = Expect::other;
+            continue;
+        }
+        if (c == '{' || c == '[') {
+            const int depth = expect == Expect::value ? value_depth : (open.empty() ? table_depth : open.back().depth) + 1;
+            open.push_back({c, depth});
+            ++i;
+            if (c == '{') {
+                expect = Expect::key;
+            } else {
+                expect = Expect::value;
+                value_depth = depth + 1;
+                reach(value_depth);
+            }
+            continue;
+        }
+        if (c == '}' || c == ']') {
+            if (!open.empty()) open.pop_back();
+            ++i;
+            expect = Expect::other;
+            continue;
+        }
+        if (c == ',') {
+            ++i;
+            if (!open.empty() && open.back().kind == '{') {
+                expect = Expect::key;
+            } else if (!open.empty()) {
+                expect = Expect::value;
+                value_depth = open.back().depth + 1;
+            }
+            continue;
+        }
+        ++i;   // part of a number, a boolean, a date, or something toml++ will refuse
+    }
+    return deepest;
+}
+
+// Refuses text nested deeper than SceneLimits::max_nesting, naming the line (before toml++ sees it).
+void check_nesting(std::string_view text, const std::string& source, bool name_line) {
+    const Nesting nesting = deepest_nesting(text);
+    if (nesting.depth > SceneLimits::max_nesting)
+        throw Error(source + (name_line ? ":" + std::to_string(nesting.line) : "") + ": tables, arrays and key parts nested " +
+                    std::to_string(nesting.depth) + " deep; a scene may nest at most " +
+                    std::to_string(SceneLimits::max_nesting) + " deep (its own keys need 6)");
+}
+
 // One `--set dotted.key=value`.
 struct Override {
     std::string text;
@@ -53,20 +206,24 @@ struct Override {
 
 Override split_override(const std::string& text) {
     Override o;
-    o.text = text;
+    o.text = elided(text);
     const auto equals = text.find('=');
-    if (equals == std::string::npos) throw Error("--set " + text + ": expected dotted.key=value");
+    if (equals == std::string::npos) throw Error("--set " + o.text + ": expected dotted.key=value");
     o.key = trim(std::string_view(text).substr(0, equals));
     o.value = trim(std::string_view(text).substr(equals + 1));
     std::size_t start = 0;
     for (;;) {
         const auto dot = o.key.find('.', start);
         o.path.push_back(o.key.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
-        if (o.path.back().empty()) throw Error("--set " + text + ": expected dotted.key=value, with no empty key");
+        if (o.path.back().empty()) throw Error("--set " + o.text + ": expected dotted.key=value, with no empty key");
+        if (static_cast<int>(o.path.size()) > SceneLimits::max_nesting)
+            throw Error("--set " + o.text + ": a key of more than " + std::to_string(SceneLimits::max_nesting) +
+                        " parts (a scene's keys have at most 5)");
         if (dot == std::string::npos) break;
         start = dot + 1;
     }
-    if (o.value.empty()) throw Error("--set " + text + ": no value after '='");
+    if (o.value.empty()) throw Error("--set " + o.text + ": no value after '='");
+    check_nesting("v = " + o.value, "--set " + o.text, false);
     return o;
 }
 
@@ -93,14 +250,14 @@ std::string_view type_name(const toml::node& node) {
 }
 
 std::string value_text(const toml::node& node) {
-    if (const auto* v = node.as_string()) return quoted_string(v->get());
+    if (const auto* v = node.as_string()) return elided(quoted_string(v->get()));
     if (const auto* v = node.as_floating_point()) return detail::format_number(v->get());
     if (const auto* v = node.as_integer()) return std::to_string(v->get());
     if (const auto* v = node.as_boolean()) return v->get() ? "true" : "false";
     if (node.is_table()) return "{…}";
     std::ostringstream out;
     node.visit([&](const auto& concrete) { out << concrete; });
-    return out.str();
+    return elided(out.str());
 }
 
 // Puts an override's value into the parsed file at its dotted path, creating tables on the way;
@@ -217,7 +374,7 @@ private:
             for (const std::string& k : allowed) list += (list.empty() ? "" : ", ") + k;
             const std::string full_key = dotted(prefix, key.str());
             const toml::source_region& region = key.source().begin.line > 0 ? key.source() : node.source();
-            throw Error(where(full_key, region) + ": unknown key " + full_key + " (" +
+            throw Error(where(full_key, region) + ": unknown key " + elided(full_key) + " (" +
                         (prefix.empty() ? std::string("top-level") : "[" + std::string(prefix) + "]") +
                         " keys: " + list + ")");
         }
@@ -366,6 +523,7 @@ private:
 
 SceneDef parse_scene(std::string_view toml_text, std::string_view source_name, std::span<const std::string> overrides) {
     const std::string source(source_name);
+    check_nesting(toml_text, source, true);
     toml::table root;
     try {
         root = toml::parse(toml_text, source);

@@ -16,6 +16,25 @@
 
 namespace otfluid {
 
+// The limits of a scene beyond each key's own range (docs/scenes.md, "Limits"), checked when the scene is
+// read, before any layout work.
+struct SceneLimits {
+    // Particles of all fluids together; a run needs about bytes_per_particle of memory for each (measured:
+    // 62 MB at 2·10⁴ and 225 MB at 8·10⁴ particles, the drop with frames and dumps, docs/scenes.md).
+    static constexpr long max_particles = 10'000'000;
+    static constexpr double bytes_per_particle = 2.7e3;
+    // Box corners lie within ±max_coordinate, its sides are at least min_side long and at least
+    // min_relative_side of its largest corner coordinate (so that positions in it resolve it), and each
+    // fluid's mean cell side sqrt(area / particles) is at least min_relative_cell of the box's longer side.
+    static constexpr double max_coordinate = 1e50;
+    static constexpr double min_side = 1e-50;
+    static constexpr double min_relative_side = 1e-6;
+    static constexpr double min_relative_cell = 1e-6;
+    // Tables, arrays and dotted-key parts nested in a scene file or a --set value (a scene nests 6 deep);
+    // deeper nesting is refused before parsing, since the TOML parser recurses once per level.
+    static constexpr int max_nesting = 32;
+};
+
 struct Shape {
     enum class Kind { disk, rectangle };
     Kind kind = Kind::disk;
