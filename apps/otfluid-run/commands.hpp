@@ -18,6 +18,7 @@ enum ExitCode : int {
     exit_ok = 0,          // success (also --help, --version, --list-presets, --list-keys)
     exit_failed = 1,      // the solve did not converge / the simulation failed; results written so far kept
     exit_bad_input = 2,   // bad flags, scene or input file; nothing written
+    exit_signal_base = 128,   // a run stopped by SIGINT (130) or SIGTERM (143): 128 + the signal
 };
 
 // `otfluid-run solve ...`: one OT solve from a CSV file of sites (solve_command.cpp).
@@ -44,6 +45,7 @@ struct RunOptions {
     bool list_presets = false;
     bool list_keys = false;
     std::string out = "otfluid-out";
+    std::optional<std::string> resume;   // --resume DIR: continue the run in DIR (set even to "")
     std::vector<std::string> sets;       // --set KEY=VALUE, in order
     std::optional<int> threads;          // unset: OpenMP's default
     bool overwrite = false;

@@ -1,13 +1,14 @@
 // The run command: resolve a scene (file or preset, --set overrides, and the flags that stand for scene
 // keys), check everything, then step it and write frames, the animation, metrics, state dumps, the
 // resolved scene and a summary into the output folder. The loop, for k = 0 .. steps:
-//   state k and its solve (the initial solve, or step k−1 → k) -> metrics row k, frame, dump
-// so row k and dump k describe the state at step k, and the last row is the final state.
+//   state k and its solve (the initial solve, or step k−1 → k) -> frame k, metrics row k, dump k
+// so row k and dump k describe the state at step k, and the last row is the final state. A dump comes
+// last, so a dump of step k means that everything up to step k is on disk: `--resume` goes on from there
+// (resume.hpp). SIGINT or SIGTERM stop the loop between steps (interruption.hpp).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -19,6 +20,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "interruption.hpp"
 #include "otfluid/error.hpp"
 #include "otfluid/files.hpp"
 #include "otfluid/format.hpp"
@@ -27,6 +29,8 @@
 #include "otfluid/state_io.hpp"
 #include "otfluid/stepper.hpp"
 #include "otfluid/threads.hpp"
+#include "resume.hpp"
+#include "run_folder.hpp"
 #include "run_output.hpp"
 #include "scene_flags.hpp"
 
@@ -40,28 +44,12 @@ using Clock = std::chrono::steady_clock;
 
 constexpr const char* default_preset = "drop";
 
-// Everything a run writes into its folder; an earlier run is recognised (and replaced with --overwrite)
-// by these names only.
-constexpr const char* frames_folder = "frames";
-constexpr const char* state_folder = "state";
-constexpr const char* metrics_name = "metrics.csv";
-constexpr const char* gif_name = "animation.gif";
-constexpr const char* scene_name = "scene.toml";
-constexpr const char* summary_name = "summary.json";
-constexpr const char* run_entries[] = {frames_folder, state_folder, metrics_name, gif_name, scene_name, summary_name};
-
 // Cells smaller than this many pixels across are drawn without their edges by `cell_edges = "auto"`:
 // below it the 1-pixel edges cover most of the fluid and it reads as a dark mesh.
 constexpr double min_cell_pixels_for_edges = 6.0;
 
 double milliseconds_since(Clock::time_point start) {
     return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-std::string frame_name(long index) {
-    char name[48];
-    std::snprintf(name, sizeof name, "frame_%05ld.png", index);
-    return name;
 }
 
 // "--list-presets": each preset's name and the leading comment of its file.
@@ -82,6 +70,15 @@ void list_keys() {
     }
 }
 
+// Adds the flag to a scene reader's message that names an override a flag stood for.
+Error with_flag_names(const Error& e, const RunOptions& o) {
+    std::string message = e.what();
+    for (std::size_t k = 0; k < o.flag_overrides.size(); ++k)
+        if (message.find("--set " + o.flag_overrides[k]) != std::string::npos)
+            message += " (" + o.flag_names[k] + " stands for --set " + o.flag_overrides[k] + ")";
+    return Error(message);
+}
+
 // The scene the options ask for; errors name the file / override, and the flag when a flag set the key.
 otfluid::SceneDef resolve_scene(const RunOptions& o) {
     std::vector<std::string> overrides = o.sets;
@@ -92,24 +89,8 @@ otfluid::SceneDef resolve_scene(const RunOptions& o) {
         if (!o.scene_file.empty()) return otfluid::load_scene(o.scene_file, overrides);
         return otfluid::preset_scene(o.preset.value_or(default_preset), overrides);
     } catch (const Error& e) {
-        std::string message = e.what();
-        for (std::size_t k = 0; k < o.flag_overrides.size(); ++k)
-            if (message.find("--set " + o.flag_overrides[k]) != std::string::npos)
-                message += " (" + o.flag_names[k] + " stands for --set " + o.flag_overrides[k] + ")";
-        throw Error(message);
+        throw with_flag_names(e, o);
     }
-}
-
-// The entries of an earlier run in `folder`; throws if `folder` exists but is not a folder.
-std::vector<std::string> earlier_run_entries(const fs::path& folder) {
-    std::error_code error;
-    const fs::file_status status = fs::status(folder, error);
-    if (!fs::exists(status)) return {};
-    if (!fs::is_directory(status)) throw Error("--out " + folder.string() + " exists and is not a folder");
-    std::vector<std::string> found;
-    for (const char* name : run_entries)
-        if (fs::exists(fs::symlink_status(folder / name, error))) found.emplace_back(name);
-    return found;
 }
 
 std::string joined(const std::vector<std::string>& names) {
@@ -138,12 +119,37 @@ bool draws_cell_edges(const otfluid::SceneDef& scene) {
     return cell_size * pixels_per_unit >= min_cell_pixels_for_edges;
 }
 
-// One run, from a checked scene to its output folder.
+// Removes the named entries of an earlier run and the temporary files a killed one left, then creates the
+// folders a run writes into. Throws otfluid::Error.
+void clear_run_folder(const fs::path& folder, const std::vector<std::string>& entries, bool frames) {
+    std::error_code error;
+    for (const std::string& name : entries) {
+        fs::remove_all(folder / name, error);
+        if (error) throw Error("cannot remove " + (folder / name).string() + ": " + error.message());
+    }
+    remove_temporary_files(folder);
+    std::vector<fs::path> folders = {folder / run_entry::state};
+    if (frames) folders.push_back(folder / run_entry::frames);
+    for (const fs::path& place : folders) {
+        fs::create_directories(place, error);
+        if (error) throw Error("cannot create " + place.string() + ": " + error.message());
+    }
+}
+
+// Where the loop starts: a new run's initial state, or the point a resumed run goes on from.
+struct RunStart {
+    otfluid::StepperDef stepper;
+    otfluid::State state;
+    otfluid::SetupReport setup;
+    std::optional<ResumePoint> resume;
+};
+
+// One run, from a checked scene and a prepared (locked) folder to its files.
 class SceneRun {
 public:
-    SceneRun(const RunOptions& options, otfluid::SceneDef scene, Clock::time_point started)
-        : options_(options), scene_(std::move(scene)), folder_(options.out), started_(started),
-          progress_(scene_.simulation.steps, options.quiet) {
+    SceneRun(const RunOptions& options, otfluid::SceneDef scene, fs::path folder, Clock::time_point started, long first)
+        : options_(options), scene_(std::move(scene)), schedule_(scene_), folder_(std::move(folder)), started_(started),
+          progress_(scene_.simulation.steps, options.quiet, first) {
         render_.image_size = scene_.output.image_size;
         render_.cell_edges = draws_cell_edges(scene_);
         render_.shade_by_speed = scene_.output.shade_by_speed;
@@ -154,100 +160,153 @@ public:
         summary_.steps_requested = scene_.simulation.steps;
         summary_.threads = otfluid::thread_count();
         summary_.folder = folder_.string();
-        if (scene_.output.frames) summary_.frames = frames_folder;
-        if (scene_.output.gif) summary_.gif = gif_name;
+        if (scene_.output.frames) summary_.frames = run_entry::frames;
     }
 
-    // Replaces an earlier run's entries (only those), creates the folders; throws otfluid::Error.
-    void prepare(const std::vector<std::string>& earlier) {
-        std::error_code error;
-        for (const std::string& name : earlier) {
-            fs::remove_all(folder_ / name, error);
-            if (error) throw Error("cannot remove " + (folder_ / name).string() + ": " + error.message());
-        }
-        std::vector<fs::path> folders = {folder_ / state_folder};
-        if (scene_.output.frames) folders.push_back(folder_ / frames_folder);
-        for (const fs::path& folder : folders) {
-            fs::create_directories(folder, error);
-            if (error) throw Error("cannot create " + folder.string() + ": " + error.message());
-        }
-    }
-
-    // Runs the loop from the simulation's initial state and writes the summary; returns the exit code.
-    int execute(otfluid::Simulation simulation) {
-        summary_.setup = simulation.setup;
-        summary_.warning = simulation.setup.warning;
+    // Runs the loop and writes the summary; returns the exit code.
+    int execute(RunStart start, const InterruptHandlers& signals) {
+        summary_.setup = start.setup;
+        summary_.warning = start.setup.warning;
         try {
-            otfluid::write_file_atomically(folder_ / scene_name, otfluid::to_toml(scene_));
-            metrics_.emplace(folder_ / metrics_name);
-            loop(std::move(simulation));
+            open_outputs(start);
+            run(std::move(start), signals);
         } catch (const std::exception& e) {
             fail(std::string("step ") + std::to_string(summary_.steps_completed) + ": " + e.what());
             dump_last_state();
         }
         progress_.finish();
         finish_gif();
+        tidy_dumps();
+        list_dumps();
         summary_.wall_seconds = std::chrono::duration<double>(Clock::now() - started_).count();
-        summary_.exit_code = summary_.ok ? exit_ok : exit_failed;
+        summary_.exit_code = summary_.status == RunStatus::ok       ? exit_ok
+                             : summary_.status == RunStatus::failed ? exit_failed
+                                                                    : exit_signal_base + interrupt_signal_;
         try {
-            otfluid::write_file_atomically(folder_ / summary_name, summary_json(summary_));
+            otfluid::write_file_atomically(folder_ / run_entry::summary, summary_json(summary_));
         } catch (const std::exception& e) {
             std::cerr << "otfluid-run: " << e.what() << "\n";
-            summary_.exit_code = exit_failed;
+            if (summary_.exit_code == exit_ok) summary_.exit_code = exit_failed;
         }
-        report_where();
+        report_end();
         return summary_.exit_code;
     }
 
 private:
-    bool draws(long k) const {
-        const otfluid::OutputDef& output = scene_.output;
-        return (output.frames || output.gif) && (k % output.frame_every == 0 || k == scene_.simulation.steps);
-    }
-    bool dumps(long k) const {
-        const int every = scene_.output.dump_every;
-        return (every > 0 && k % every == 0) || k == scene_.simulation.steps;
+    // scene.toml, metrics.csv (new, or cut to the rows kept), and a resumed run's animation.
+    void open_outputs(const RunStart& start) {
+        otfluid::write_file_atomically(folder_ / run_entry::scene, otfluid::to_toml(scene_));
+        if (!start.resume || !start.resume->state) {
+            metrics_.emplace(folder_ / run_entry::metrics);
+            return;
+        }
+        const ResumePoint& point = *start.resume;
+        summary_.resumed_from = point.step;
+        metrics_.emplace(folder_ / run_entry::metrics, point.metrics.bytes);
+        for (const MetricsRow& row : point.metrics.rows) summary_.count(row);
+        summary_.frame_count = scene_.output.frames ? point.frames : 0;
+        if (point.gif_source) {
+            const otfluid::ImageSize size = otfluid::image_size_of(scene_.box, scene_.output.image_size);
+            fs::path source = *point.gif_source;
+            // The source may be a killed run's temporary file under this process's own temporary name.
+            if (source == otfluid::temporary_path_for(folder_ / run_entry::gif)) {
+                const fs::path moved = folder_ / ("." + std::string(run_entry::gif) + ".tmp-source");
+                fs::rename(source, moved);
+                source = moved;
+            }
+            gif_ = std::make_unique<otfluid::GifWriter>(folder_ / run_entry::gif, size.width, size.height, gif_delay_,
+                                                        otfluid::GifContinuation{source, point.frames});
+        }
+        // The killed run's temporary files, the animation's source among them, now that it is copied.
+        remove_temporary_files(folder_, otfluid::temporary_path_for(folder_ / run_entry::gif));
     }
 
-    void loop(otfluid::Simulation simulation) {
-        const long steps = scene_.simulation.steps;
-        stepper_.emplace(std::move(simulation.stepper), std::move(simulation.state),
-                         otfluid::StepOptions{.keep_boundaries = draws(0)});
-        otfluid::StepReport report = stepper_->initial_report();
-        for (long k = 0;; ++k) {
+    void run(RunStart start, const InterruptHandlers& signals) {
+        const bool resumed = start.resume && start.resume->state;
+        const long first = start.state.step;
+        stepper_.emplace(std::move(start.stepper), std::move(start.state),
+                         otfluid::StepOptions{.keep_boundaries = !resumed && schedule_.draws(first)});
+        const otfluid::StepReport& initial = stepper_->initial_report();
+        summary_.steps_completed = first;
+        if (resumed) {
+            // The solve at the dumped state must be the one the run had there, bit for bit.
+            if (!initial.ok()) {
+                fail("the solve at the resumed state (step " + std::to_string(first) + ") failed: " + initial.message);
+                return;
+            }
+            check_resumed_solve(*start.resume);
+        } else {
             // The initial state is recorded even when its solve failed: its row, frame and dump show how.
-            if (report.ok() || (k == 0 && has_all_cells())) record(report);
-            if (!report.ok()) {
-                const double dt = scene_.simulation.dt;
-                const std::string what =
-                    k == 0 ? "the initial solve (step 0)"
-                           : "step " + std::to_string(k - 1) + " → " + std::to_string(k) + " (t = " +
-                                 otfluid::rounded_text((k - 1) * dt, 15) + " → " + otfluid::rounded_text(k * dt, 15) + ")";
-                fail(what + " failed: " + std::string(otfluid::to_string(report.status)) + ": " + report.message);
+            if (initial.ok() || has_all_cells()) record(initial);
+            if (!initial.ok()) {
+                fail("the initial solve (step " + std::to_string(first) + ") failed: " +
+                     std::string(otfluid::to_string(initial.status)) + ": " + initial.message);
                 dump_last_state();
                 return;
             }
+        }
+        loop(signals);
+    }
+
+    void loop(const InterruptHandlers& signals) {
+        const long steps = scene_.simulation.steps;
+        for (;;) {
+            const long k = stepper_->state().step;
             summary_.steps_completed = k;
             if (k == steps) return;
-            report = stepper_->step({.keep_boundaries = draws(k + 1)});
+            if (const int signal = signals.received(); signal != 0) {
+                interrupted(signal);
+                return;
+            }
+            const otfluid::StepReport report = stepper_->step({.keep_boundaries = schedule_.draws(k + 1)});
+            if (!report.ok()) {
+                const double dt = scene_.simulation.dt;
+                fail("step " + std::to_string(k) + " → " + std::to_string(k + 1) + " (t = " +
+                     otfluid::rounded_text(static_cast<double>(k) * dt, 15) + " → " +
+                     otfluid::rounded_text(static_cast<double>(k + 1) * dt, 15) + ") failed: " +
+                     std::string(otfluid::to_string(report.status)) + ": " + report.message);
+                dump_last_state();
+                return;
+            }
+            record(report);
+        }
+    }
+
+    // A resumed run whose solve at the dumped state differs from the dump (another build of otfluid, or a
+    // dump edited by hand) goes on, but cannot match the uninterrupted run: it says so.
+    void check_resumed_solve(const ResumePoint& point) {
+        const otfluid::StateDump dump = otfluid::read_state_dump(folder_ / point.dump);
+        const otfluid::OtResult& solve = stepper_->solve();
+        bool same = solve.weights == dump.state.weights;
+        for (std::size_t i = 0; same && i < dump.size(); ++i)
+            same = solve.diagram.cells[i].area == dump.areas[i] && solve.diagram.cells[i].centroid == dump.centroids[i];
+        if (!same) {
+            const std::string warning = "the solve at the resumed state does not reproduce " + point.dump +
+                                        " bit for bit (was it written by another build?); the run goes on from it, "
+                                        "but will not match an uninterrupted run exactly";
+            std::cerr << "otfluid-run: warning: " << warning << "\n";
+            summary_.warning = warning;
         }
     }
 
     // Whether the stepper's solve has a cell per particle (a failed solve may have none to draw or measure).
     bool has_all_cells() const { return stepper_->solve().diagram.cells.size() == stepper_->state().positions.size(); }
 
-    // Row, frame and dump of the stepper's current state.
+    // Frame, row, then dump of the stepper's current state: the dump last, so that it implies the rest.
     void record(const otfluid::StepReport& report) {
         const otfluid::OtResult& ot = stepper_->solve();
         MetricsRow row = measure(*stepper_, report, scene_);
         const long k = row.step;
         const auto output_start = Clock::now();
-        if (draws(k)) draw_frame(ot);
-        if (dumps(k) && stepper_->solve().converged()) write_dump(k);
+        if (schedule_.draws(k)) draw_frame(ot);
         row.output_ms = milliseconds_since(output_start);
-        summary_.solver_evaluations += ot.evaluations;
         progress_.update(k, row.time, ot.evaluations, ot.max_relative_area_error);
         append(row);
+        if (schedule_.dumps(k) && ot.converged()) {
+            const auto dump_start = Clock::now();
+            write_dump();
+            summary_.totals.output_ms += milliseconds_since(dump_start);
+        }
     }
 
     // Rows with a non-finite value are left out: every row written is numbers only.
@@ -257,20 +316,7 @@ private:
             return;
         }
         metrics_->append(row);
-        ++summary_.metrics_rows;
-        summary_.max_relative_area_error = std::max(summary_.max_relative_area_error, row.max_relative_area_error);
-        PhaseTotals& t = summary_.totals;
-        t.solve_ms += row.profile.solve_ms;
-        t.integrate_ms += row.profile.integrate_ms;
-        t.walls_ms += row.profile.walls_ms;
-        t.output_ms += row.output_ms;
-        const otfluid::OtProfile& p = row.profile.solve;
-        t.solve.start_ms += p.start_ms;
-        t.solve.jacobian_ms += p.jacobian_ms;
-        t.solve.factorisation_ms += p.factorisation_ms;
-        t.solve.linear_solve_ms += p.linear_solve_ms;
-        t.solve.line_search_ms += p.line_search_ms;
-        t.solve.diagram_ms += p.diagram_ms;
+        summary_.count(row);
     }
 
     void draw_frame(const otfluid::OtResult& ot) {
@@ -282,42 +328,51 @@ private:
         def.label = "t = " + otfluid::rounded_text(state.time, 4) + " s   step " + std::to_string(state.step);
         const otfluid::Image image = otfluid::render_diagram(ot.diagram, scene_.box, state.positions, state.fluid, speed, def);
         if (scene_.output.frames) {
-            otfluid::write_png(image, folder_ / frames_folder / frame_name(summary_.frame_count));
+            otfluid::write_png(image, folder_ / run_entry::frames / frame_name(summary_.frame_count));
             ++summary_.frame_count;
         }
         if (scene_.output.gif) {
-            // Opened at the first frame, whose size the writer takes; the frames stream into it.
-            if (!gif_) gif_ = std::make_unique<otfluid::GifWriter>(folder_ / gif_name, image.width, image.height, gif_delay_);
+            // Opened at the first frame of a new run, whose size the writer takes; the frames stream into it.
+            if (!gif_) gif_ = std::make_unique<otfluid::GifWriter>(folder_ / run_entry::gif, image.width, image.height, gif_delay_);
             gif_->add_frame(image);
         }
     }
 
-    void write_dump(long step) {
-        const std::string name = std::string(state_folder) + "/" + otfluid::state_dump_name(step);
-        otfluid::write_state_dump(folder_ / name, otfluid::make_state_dump(*stepper_));
-        if (summary_.dumps.empty() || summary_.dumps.back() != name) summary_.dumps.push_back(name);
-        summary_.final_state = name;
+    void write_dump() {
+        const long step = stepper_->state().step;
+        otfluid::write_state_dump(folder_ / run_entry::state / otfluid::state_dump_name(step),
+                                  otfluid::make_state_dump(*stepper_));
+        dumped_step_ = step;
     }
 
-    // After a failure: the stepper's state is the last good one, or the initial state whose solve failed;
-    // its dump is written (again) unless it has non-finite values.
+    // After a failure or an interruption: the stepper's state is the last good one (or the initial state
+    // whose solve failed); it is dumped unless it already is or has non-finite values.
     void dump_last_state() {
-        if (!stepper_ || !otfluid::make_state_dump(*stepper_).complete_and_finite()) {
+        if (!stepper_ || dumped_step_ == stepper_->state().step) return;
+        if (!otfluid::make_state_dump(*stepper_).complete_and_finite()) {
             std::cerr << "otfluid-run: no state with a finite solve to dump\n";
             return;
         }
         try {
-            write_dump(stepper_->state().step);
+            write_dump();
         } catch (const std::exception& e) {
             std::cerr << "otfluid-run: " << e.what() << "\n";
         }
     }
 
+    void interrupted(int signal) {
+        progress_.finish();
+        interrupt_signal_ = signal;
+        summary_.status = RunStatus::interrupted;
+        summary_.interrupted_by = signal_name(signal);
+        dump_last_state();
+    }
+
     void fail(const std::string& message) {
         progress_.finish();
         std::cerr << "otfluid-run: " << message << "\n";
-        if (summary_.ok) {
-            summary_.ok = false;
+        if (summary_.status != RunStatus::failed) {
+            summary_.status = RunStatus::failed;
             summary_.failure = message;
         }
     }
@@ -327,6 +382,7 @@ private:
         try {
             summary_.gif_frames = gif_->frame_count();
             gif_->finish();
+            summary_.gif = run_entry::gif;
         } catch (const std::exception& e) {
             std::cerr << "otfluid-run: " << e.what() << "\n";
             summary_.gif.reset();
@@ -334,21 +390,71 @@ private:
         }
     }
 
-    void report_where() {
-        if (options_.quiet && summary_.ok) return;
-        std::string written = std::string(scene_name) + ", " + metrics_name + ", " + state_folder + "/";
-        if (summary_.frame_count > 0) written += ", " + std::string(frames_folder) + "/";
-        if (summary_.gif && gif_) written += ", " + std::string(gif_name);
-        written += ", " + std::string(summary_name);
-        std::ostream& out = summary_.ok ? std::cout : std::cerr;
-        out << (summary_.ok ? "otfluid-run: " + scene_.name + ": " + otfluid::count_text(summary_.steps_completed, "step") +
-                                  " in " + duration_text(1000.0 * summary_.wall_seconds) + "; results in "
-                            : "otfluid-run: the run failed; what was written is in ")
-            << folder_.string() << "/ (" << written << ")\n";
+    // Dumps this run's schedule would not have written (the final state of an earlier, shorter or
+    // interrupted run) are removed once a later dump exists: the folder then holds what an uninterrupted
+    // run would, plus the final state.
+    void tidy_dumps() {
+        const auto dumps = state_dumps(folder_);
+        if (dumps.empty() || dumps.back().first != summary_.steps_completed) return;
+        for (const auto& [step, file] : dumps) {
+            if (step == dumps.back().first || schedule_.dumps(step)) continue;
+            std::error_code error;
+            fs::remove(file, error);
+        }
+    }
+
+    // summary.json's dumps: those on disk, in step order, and the final state's.
+    void list_dumps() {
+        summary_.dumps.clear();
+        summary_.final_state.reset();
+        for (const auto& [step, file] : state_dumps(folder_)) {
+            const std::string name = std::string(run_entry::state) + "/" + file.filename().string();
+            summary_.dumps.push_back(name);
+            if (step == summary_.steps_completed) summary_.final_state = name;
+        }
+    }
+
+    // The last line: how the run ended and what is in the folder, as found there.
+    void report_end() {
+        std::error_code error;
+        if (!fs::is_directory(folder_, error)) {
+            std::cerr << "otfluid-run: the output folder " << folder_.string()
+                      << "/ is gone (removed while the run went on?); nothing of the run is left\n";
+            if (summary_.exit_code == exit_ok) summary_.exit_code = exit_failed;
+            return;
+        }
+        if (options_.quiet && summary_.ok()) return;
+        std::vector<std::string> written;
+        for (const char* name : {run_entry::scene, run_entry::metrics}) if (fs::exists(folder_ / name, error)) written.emplace_back(name);
+        if (summary_.status == RunStatus::interrupted && summary_.final_state) written.push_back(*summary_.final_state);
+        else if (!summary_.dumps.empty()) written.push_back(std::string(run_entry::state) + "/");
+        if (summary_.frame_count > 0 && fs::exists(folder_ / run_entry::frames, error))
+            written.push_back(std::string(run_entry::frames) + "/ (" + std::to_string(summary_.frame_count) + ")");
+        if (summary_.gif && fs::exists(folder_ / run_entry::gif, error))
+            written.push_back(std::string(run_entry::gif) + " (" + std::to_string(summary_.gif_frames) + " frames)");
+        if (fs::exists(folder_ / run_entry::summary, error)) written.emplace_back(run_entry::summary);
+        const std::string where = folder_.string() + "/ (" + joined(written) + ")";
+        switch (summary_.status) {
+            case RunStatus::ok:
+                std::cout << "otfluid-run: " << scene_.name << ": "
+                          << (summary_.resumed_from ? "steps " + std::to_string(*summary_.resumed_from) + "–" +
+                                                          std::to_string(summary_.steps_completed) + " (resumed)"
+                                                    : otfluid::count_text(summary_.steps_completed, "step"))
+                          << " in " << duration_text(1000.0 * summary_.wall_seconds) << "; results in " << where << "\n";
+                break;
+            case RunStatus::failed: std::cerr << "otfluid-run: the run failed; what was written is in " << where << "\n"; break;
+            case RunStatus::interrupted:
+                std::cerr << "otfluid-run: interrupted by " << *summary_.interrupted_by << " at step "
+                          << summary_.steps_completed << " of " << scene_.simulation.steps << "; " << where
+                          << " holds steps 0–" << summary_.steps_completed << "; go on with: otfluid-run --resume "
+                          << folder_.string() << "\n";
+                break;
+        }
     }
 
     const RunOptions& options_;
     otfluid::SceneDef scene_;
+    OutputSchedule schedule_;
     fs::path folder_;
     Clock::time_point started_;
     std::optional<otfluid::Stepper> stepper_;
@@ -358,7 +464,81 @@ private:
     std::unique_ptr<otfluid::GifWriter> gif_;
     std::optional<MetricsFile> metrics_;
     RunSummary summary_;
+    long dumped_step_ = -1;
+    int interrupt_signal_ = 0;
 };
+
+void print_setup(const otfluid::SceneDef& scene, const RunOptions& options) {
+    if (!options.quiet)
+        std::cerr << "otfluid-run: " << scene.name << ": " << otfluid::count_text(scene.particle_count(), "particle")
+                  << ", " << otfluid::count_text(scene.simulation.steps, "step") << "; setting up the initial state\n";
+}
+
+otfluid::Simulation set_up(const otfluid::SceneDef& scene, const RunOptions& options) {
+    print_setup(scene, options);
+    otfluid::Simulation simulation = otfluid::make_simulation(scene);
+    if (!options.quiet)
+        std::cerr << "otfluid-run: set up in " << duration_text(simulation.setup.layout_ms + simulation.setup.settle_ms)
+                  << " (layout " << duration_text(simulation.setup.layout_ms) << ", settling "
+                  << duration_text(simulation.setup.settle_ms) << ")\n";
+    if (!simulation.setup.warning.empty()) std::cerr << "otfluid-run: warning: " << simulation.setup.warning << "\n";
+    return simulation;
+}
+
+void apply_threads(const RunOptions& options) {
+    if (!options.threads) return;
+    if (*options.threads < 1) throw Error("--threads " + std::to_string(*options.threads) + ": must be at least 1");
+    otfluid::set_thread_count(*options.threads);
+}
+
+// `--resume DIR`: the run in DIR goes on from its last dump (resume.hpp). Only the number of steps, the
+// threads and the progress report can be given: anything else would make it another run.
+int resume_run(const RunOptions& options, Clock::time_point started) {
+    for (const CLI::Option* option : options.options) {
+        const std::string name = option->get_name();
+        if (option->count() > 0 && name != "--resume" && name != "--steps" && name != "--threads" && name != "--quiet")
+            throw Error((option->nonpositional() ? name : std::string("a scene file")) +
+                        " cannot be given with --resume, which continues the run as its scene.toml says (only "
+                        "--steps, --threads and --quiet can be)");
+    }
+    const fs::path folder = *options.resume;
+    otfluid::SceneDef scene;
+    try {
+        scene = resumed_scene(folder, options.flag_overrides);
+    } catch (const Error& e) {
+        throw with_flag_names(e, options);
+    }
+    apply_threads(options);
+    const FolderLock lock(folder, "--resume");
+    const ResumePoint point = find_resume_point(folder, scene);
+    if (point.state && point.step == scene.simulation.steps) {
+        std::cout << "otfluid-run: the run in " << folder.string() << "/ is complete at step " << point.step
+                  << "; give --steps N (more than " << point.step << ") to go on\n";
+        return exit_ok;
+    }
+    RunStart start;
+    if (point.state) {
+        if (!options.quiet)
+            std::cerr << "otfluid-run: " << scene.name << ": going on from " << point.dump << " (step " << point.step
+                      << " of " << scene.simulation.steps << ")\n";
+        start.stepper = *point.stepper;
+        start.state = *point.state;
+        remove_frames_after(folder, point.frames);
+    } else {
+        if (!options.quiet) std::cerr << "otfluid-run: no state dump in " << folder.string() << "/: starting over\n";
+        otfluid::Simulation simulation = set_up(scene, options);
+        start.stepper = std::move(simulation.stepper);
+        start.state = std::move(simulation.state);
+        start.setup = simulation.setup;
+        std::vector<std::string> entries;
+        for (const char* name : run_entry::all) entries.emplace_back(name);
+        clear_run_folder(folder, entries, scene.output.frames);
+    }
+    start.resume = point;
+    const InterruptHandlers signals;
+    SceneRun run(options, scene, folder, started, start.state.step);
+    return run.execute(std::move(start), signals);
+}
 
 }  // namespace
 
@@ -372,6 +552,10 @@ void add_run_options(CLI::App& app, RunOptions& o) {
     add(app.add_flag("--list-presets", o.list_presets, "List the presets with what each shows, and exit"));
     add(app.add_flag("--list-keys", o.list_keys, "List every scene key with its type, default and limits, and exit"));
     add(app.add_option("--out", o.out, "Output folder")->capture_default_str());
+    add(app.add_option_function<std::string>(
+               "--resume", [&o](const std::string& folder) { o.resume = folder; },
+               "Continue the run in DIR from its last state dump (with --steps N: up to step N)")
+            ->type_name("DIR"));
     add(app.add_option("--set", o.sets, "Override a scene key, e.g. --set simulation.dt=0.001 (repeatable)")
             ->type_name("KEY=VALUE")
             ->allow_extra_args(false));
@@ -422,29 +606,35 @@ int run_scene(const RunOptions& options) {
         list_keys();
         return exit_ok;
     }
+    if (options.resume) return resume_run(options, started);
     // Everything is checked before the output folder is touched.
-    if (options.out.empty()) throw Error("--out must name a folder");
+    const fs::path folder = options.out;
     const otfluid::SceneDef scene = resolve_scene(options);
-    if (options.threads) {
-        if (*options.threads < 1) throw Error("--threads " + std::to_string(*options.threads) + ": must be at least 1");
-        otfluid::set_thread_count(*options.threads);
-    }
-    const std::vector<std::string> earlier = earlier_run_entries(options.out);
-    if (!earlier.empty() && !options.overwrite)
-        throw Error("--out " + options.out + " already holds a run (" + joined(earlier) +
-                    "); pass --overwrite to replace it, or choose another folder");
-    if (!options.quiet)
-        std::cerr << "otfluid-run: " << scene.name << ": " << otfluid::count_text(scene.particle_count(), "particle")
-                  << ", " << otfluid::count_text(scene.simulation.steps, "step") << "; setting up the initial state\n";
-    otfluid::Simulation simulation = otfluid::make_simulation(scene);
-    if (!options.quiet)
-        std::cerr << "otfluid-run: set up in " << duration_text(simulation.setup.layout_ms + simulation.setup.settle_ms)
-                  << " (layout " << duration_text(simulation.setup.layout_ms) << ", settling "
-                  << duration_text(simulation.setup.settle_ms) << ")\n";
-    if (!simulation.setup.warning.empty()) std::cerr << "otfluid-run: warning: " << simulation.setup.warning << "\n";
-    SceneRun run(options, scene, started);
-    run.prepare(earlier);
-    return run.execute(std::move(simulation));
+    apply_threads(options);
+    const auto refuse_earlier = [&](const std::vector<std::string>& earlier) {
+        if (!earlier.empty() && !options.overwrite)
+            throw Error("--out " + options.out + " already holds a run (" + joined(earlier) +
+                        "); pass --overwrite to replace it, --resume " + options.out +
+                        " to continue it, or choose another folder");
+    };
+    refuse_earlier(check_run_folder(folder, "--out"));
+    otfluid::Simulation simulation = set_up(scene, options);
+
+    std::error_code error;
+    fs::create_directories(folder, error);
+    if (error) throw Error("cannot create --out " + options.out + ": " + error.message());
+    const FolderLock lock(folder, "--out");
+    // Checked again under the lock: another run may have started there meanwhile.
+    const std::vector<std::string> earlier = check_run_folder(folder, "--out");
+    refuse_earlier(earlier);
+    clear_run_folder(folder, earlier, scene.output.frames);
+    RunStart start;
+    start.stepper = std::move(simulation.stepper);
+    start.state = std::move(simulation.state);
+    start.setup = simulation.setup;
+    const InterruptHandlers signals;
+    SceneRun run(options, scene, folder, started, 0);
+    return run.execute(std::move(start), signals);
 }
 
 }  // namespace otfluid_run

@@ -3,12 +3,16 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <system_error>
 #include <iostream>
 
 #include "json_writer.hpp"
 #include "otfluid/error.hpp"
+#include "otfluid/files.hpp"
 #include "otfluid/format.hpp"
 #include "otfluid/version.hpp"
 
@@ -23,8 +27,8 @@ double to_microsecond(double ms) { return std::round(ms * 1000.0) / 1000.0; }
 std::string milliseconds(double ms) { return format_double(to_microsecond(ms)); }
 
 // The phases of a solve, as the metrics columns and the summary name them.
-template <class Visitor>
-void visit_solve_phases(const otfluid::OtProfile& p, Visitor&& v) {
+template <class Profile, class Visitor>
+void visit_solve_phases(Profile& p, Visitor&& v) {
     v("start_ms", p.start_ms);
     v("jacobian_ms", p.jacobian_ms);
     v("factorisation_ms", p.factorisation_ms);
@@ -78,7 +82,8 @@ std::string MetricsFile::header() {
     std::string text =
         "step,time,solver,diagram_evaluations,max_relative_area_error,fluid_volume,kinetic_energy,"
         "potential_energy,spring_energy,total_energy,com_x,com_y,solve_ms,integrate_ms,walls_ms,output_ms";
-    visit_solve_phases(otfluid::OtProfile{}, [&](std::string_view name, double) {
+    const otfluid::OtProfile phases;
+    visit_solve_phases(phases, [&](std::string_view name, double) {
         text += ",solve_";
         text += name;
     });
@@ -88,6 +93,123 @@ std::string MetricsFile::header() {
 MetricsFile::MetricsFile(const std::filesystem::path& file) : file_(file), out_(file, std::ios::binary | std::ios::trunc) {
     out_ << header() << '\n' << std::flush;
     if (!out_) throw otfluid::Error("cannot write " + file_.string());
+}
+
+MetricsFile::MetricsFile(const std::filesystem::path& file, std::uintmax_t keep_bytes) : file_(file) {
+    std::error_code error;
+    std::filesystem::resize_file(file, keep_bytes, error);
+    if (error) throw otfluid::Error("cannot cut " + file_.string() + ": " + error.message());
+    out_.open(file, std::ios::binary | std::ios::app);
+    if (!out_) throw otfluid::Error("cannot write " + file_.string());
+}
+
+MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_step) {
+    const std::string text = otfluid::read_text_file(file, "metrics file", otfluid::max_data_file_bytes);
+    const std::string name = file.string();
+    const std::string expected = MetricsFile::header() + "\n";
+    if (text.compare(0, expected.size(), expected) != 0)
+        throw otfluid::Error(name + ":1: not the header this version of otfluid writes (" + MetricsFile::header() + ")");
+    std::vector<std::string> header;
+    for (std::size_t from = 0;;) {
+        const std::size_t comma = MetricsFile::header().find(',', from);
+        header.push_back(MetricsFile::header().substr(from, comma == std::string::npos ? std::string::npos : comma - from));
+        if (comma == std::string::npos) break;
+        from = comma + 1;
+    }
+    const auto at = [&](std::string_view column) {
+        return static_cast<std::size_t>(std::find(header.begin(), header.end(), column) - header.begin());
+    };
+    MetricsPrefix prefix;
+    prefix.bytes = expected.size();
+    std::size_t begin = expected.size();
+    long previous = -1;
+    for (int line = 2; begin < text.size(); ++line) {
+        const std::size_t end = text.find('\n', begin);
+        if (end == std::string::npos) break;   // a last line cut short by a killed run
+        const std::string_view row_text(text.data() + begin, end - begin);
+        const std::string where = name + ":" + std::to_string(line) + ": ";
+        std::vector<std::string_view> cells;
+        for (std::size_t from = 0;;) {
+            const std::size_t comma = row_text.find(',', from);
+            cells.push_back(row_text.substr(from, comma == std::string_view::npos ? std::string_view::npos : comma - from));
+            if (comma == std::string_view::npos) break;
+            from = comma + 1;
+        }
+        if (cells.size() != header.size())
+            throw otfluid::Error(where + "expected " + std::to_string(header.size()) + " cells, found " +
+                                 std::to_string(cells.size()));
+        // Only the columns a resumed run needs (the summary's totals) are read, by name.
+        const auto number = [&](std::string_view column) {
+            const std::string_view cell = cells[at(column)];
+            double value = 0.0;
+            const auto [stop, failure] = std::from_chars(cell.data(), cell.data() + cell.size(), value);
+            if (failure != std::errc{} || stop != cell.data() + cell.size() || !std::isfinite(value))
+                throw otfluid::Error(where + "column \"" + std::string(column) + "\": \"" + std::string(cell) +
+                                     "\" is not a finite number");
+            return value;
+        };
+        // A whole number in [0, most], checked before it is converted.
+        const auto whole = [&](std::string_view column, double most) {
+            const double value = number(column);
+            if (!(value >= 0.0 && value <= most && value == std::floor(value)))
+                throw otfluid::Error(where + "column \"" + std::string(column) + "\": \"" +
+                                     std::string(cells[at(column)]) + "\" is not a count");
+            return value;
+        };
+        MetricsRow row;
+        row.step = static_cast<long>(whole("step", 1e18));
+        if (row.step <= previous)
+            throw otfluid::Error(where + "step " + std::to_string(row.step) + " does not follow step " +
+                                 std::to_string(previous));
+        if (row.step > last_step) break;
+        previous = row.step;
+        const std::string solver(cells[at("solver")]);
+        try {
+            row.solver = otfluid::to_string(otfluid::parse_name<otfluid::OtMethod>(solver));
+        } catch (const otfluid::Error&) {
+            throw otfluid::Error(where + "column \"solver\": \"" + solver + "\" is not an OT method");
+        }
+        row.time = number("time");
+        row.diagram_evaluations = static_cast<int>(whole("diagram_evaluations", 2147483647.0));
+        row.max_relative_area_error = number("max_relative_area_error");
+        row.profile.solve_ms = number("solve_ms");
+        row.profile.integrate_ms = number("integrate_ms");
+        row.profile.walls_ms = number("walls_ms");
+        row.output_ms = number("output_ms");
+        visit_solve_phases(row.profile.solve, [&](std::string_view name, double& ms) { ms = number("solve_" + std::string(name)); });
+        prefix.rows.push_back(row);
+        prefix.bytes = end + 1;
+        begin = end + 1;
+    }
+    return prefix;
+}
+
+OutputSchedule::OutputSchedule(const otfluid::SceneDef& scene)
+    : steps(scene.simulation.steps), frame_every(scene.output.frame_every), dump_every(scene.output.dump_every),
+      pictures(scene.output.frames || scene.output.gif) {}
+
+bool OutputSchedule::draws(long step) const { return pictures && (step % frame_every == 0 || step == steps); }
+bool OutputSchedule::dumps(long step) const { return (dump_every > 0 && step % dump_every == 0) || step == steps; }
+int OutputSchedule::frames_before_end(long step) const {
+    return pictures ? static_cast<int>(step / frame_every + 1) : 0;
+}
+
+void RunSummary::count(const MetricsRow& row) {
+    ++metrics_rows;
+    solver_evaluations += row.diagram_evaluations;
+    max_relative_area_error = std::max(max_relative_area_error, row.max_relative_area_error);
+    PhaseTotals& t = totals;
+    t.solve_ms += row.profile.solve_ms;
+    t.integrate_ms += row.profile.integrate_ms;
+    t.walls_ms += row.profile.walls_ms;
+    t.output_ms += row.output_ms;
+    const otfluid::OtProfile& p = row.profile.solve;
+    t.solve.start_ms += p.start_ms;
+    t.solve.jacobian_ms += p.jacobian_ms;
+    t.solve.factorisation_ms += p.factorisation_ms;
+    t.solve.linear_solve_ms += p.linear_solve_ms;
+    t.solve.line_search_ms += p.line_search_ms;
+    t.solve.diagram_ms += p.diagram_ms;
 }
 
 void MetricsFile::append(const MetricsRow& row) {
@@ -144,9 +266,12 @@ std::string summary_json(const RunSummary& s) {
         .integer("particles", s.particles)
         .integer("steps_requested", s.steps_requested)
         .integer("steps_completed", s.steps_completed)
-        .string("status", s.ok ? "ok" : "failed");
-    if (s.ok) summary.null("failure");
+        .string("status", s.status == RunStatus::ok ? "ok" : s.status == RunStatus::failed ? "failed" : "interrupted");
+    if (s.status != RunStatus::failed) summary.null("failure");
     else summary.string("failure", s.failure);
+    optional_string(summary, "interrupted_by", s.interrupted_by);
+    if (s.resumed_from) summary.integer("resumed_from_step", *s.resumed_from);
+    else summary.null("resumed_from_step");
     if (s.warning.empty()) summary.null("warning");
     else summary.string("warning", s.warning);
     summary.integer("exit_code", s.exit_code)
@@ -160,8 +285,11 @@ std::string summary_json(const RunSummary& s) {
     return summary.text() + "\n";
 }
 
-Progress::Progress(long steps, bool quiet)
-    : steps_(steps), quiet_(quiet), terminal_(::isatty(STDERR_FILENO) == 1), start_(Clock::now()) {}
+Progress::Progress(long steps, bool quiet, long first)
+    : steps_(steps), quiet_(quiet), terminal_(::isatty(STDERR_FILENO) == 1), first_(first), start_(Clock::now()) {
+    while (next_tenth_ <= 10 && static_cast<double>(first_) * 10.0 >= static_cast<double>(next_tenth_) * static_cast<double>(steps_))
+        ++next_tenth_;
+}
 
 void Progress::update(long step, double time, int evaluations, double max_relative_area_error) {
     if (quiet_ || steps_ <= 0) return;
@@ -176,7 +304,8 @@ void Progress::update(long step, double time, int evaluations, double max_relati
         last_draw_ = now;
         drawn_ = true;
         const double elapsed = std::chrono::duration<double>(now - start_).count();
-        const std::string eta = step > 0 ? clock_text(elapsed * (1.0 - fraction) / fraction) : "?";
+        const double done = static_cast<double>(step - first_) / static_cast<double>(steps_);
+        const std::string eta = step > first_ ? clock_text(elapsed * (1.0 - fraction) / done) : "?";
         constexpr int width = 24;
         const int filled = static_cast<int>(fraction * width);
         std::string bar(static_cast<std::size_t>(filled), '#');
@@ -184,7 +313,7 @@ void Progress::update(long step, double time, int evaluations, double max_relati
         std::cerr << "\r\033[K[" << bar << "] " << numbers << "  ETA " << eta << std::flush;
         return;
     }
-    if (step == 0 || fraction * 10.0 < next_tenth_) return;
+    if (step == first_ || fraction * 10.0 < next_tenth_) return;
     while (fraction * 10.0 >= next_tenth_) ++next_tenth_;
     std::cerr << static_cast<int>(std::floor(fraction * 100.0)) << "%  " << numbers << "\n";
 }

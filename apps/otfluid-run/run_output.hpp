@@ -3,6 +3,7 @@
 #pragma once
 
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -39,12 +40,40 @@ MetricsRow measure(const otfluid::Stepper& stepper, const otfluid::StepReport& r
 class MetricsFile {
 public:
     explicit MetricsFile(const std::filesystem::path& file);
+    // An existing file cut to its first `keep_bytes` (the header and the rows a resumed run keeps), then
+    // appended to.
+    MetricsFile(const std::filesystem::path& file, std::uintmax_t keep_bytes);
     void append(const MetricsRow& row);
     static std::string header();
 
 private:
     std::filesystem::path file_;
     std::ofstream out_;
+};
+
+// The rows of an existing metrics.csv up to step `last_step`, and the bytes they take with the header
+// (where a resumed run cuts the file). Rows after it, and a last line cut short by a killed run, are
+// not read. Throws otfluid::Error naming the file and line if the header is not this version's, or a row
+// before `last_step` is malformed or out of order.
+struct MetricsPrefix {
+    std::vector<MetricsRow> rows;
+    std::uintmax_t bytes = 0;
+};
+MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_step);
+
+// Which steps get a frame and a dump: a frame every frame_every steps and at the last step, a dump every
+// dump_every steps (none with 0) and at the last step.
+struct OutputSchedule {
+    long steps = 0;
+    int frame_every = 1;
+    int dump_every = 0;
+    bool pictures = true;             // frames or the GIF are written
+
+    explicit OutputSchedule(const otfluid::SceneDef& scene);
+    bool draws(long step) const;
+    bool dumps(long step) const;
+    // The frames drawn at steps 0 … step, for step < steps (those a run resumed there keeps).
+    int frames_before_end(long step) const;
 };
 
 // Sums over the metrics rows written, in milliseconds.
@@ -56,14 +85,19 @@ struct PhaseTotals {
     otfluid::OtProfile solve;
 };
 
+// How a run ended: summary.json's "status".
+enum class RunStatus { ok, failed, interrupted };
+
 // summary.json. Paths are relative to the output folder; empty optional: not written.
 struct RunSummary {
     std::string scene;
     long particles = 0;
     long steps_requested = 0;
     long steps_completed = 0;         // the last state written is the one at step steps_completed
-    bool ok = true;
-    std::string failure;              // empty when ok
+    RunStatus status = RunStatus::ok;
+    std::string failure;              // empty unless failed
+    std::optional<std::string> interrupted_by;   // "SIGINT" / "SIGTERM"
+    std::optional<long> resumed_from;            // the step a resumed run went on from
     std::string warning;              // e.g. from the set-up; empty when none
     int exit_code = 0;
     int threads = 1;
@@ -80,8 +114,12 @@ struct RunSummary {
     std::string metrics = "metrics.csv";
     long metrics_rows = 0;
     std::string scene_file = "scene.toml";
-    std::vector<std::string> dumps;   // in the order written
+    std::vector<std::string> dumps;   // in step order
     std::optional<std::string> final_state;
+
+    bool ok() const { return status == RunStatus::ok; }
+    // Adds a metrics row written to the totals, the error and the evaluations.
+    void count(const MetricsRow& row);
 };
 std::string summary_json(const RunSummary& summary);
 
@@ -89,7 +127,8 @@ std::string summary_json(const RunSummary& summary);
 // steps otherwise, nothing with quiet.
 class Progress {
 public:
-    Progress(long steps, bool quiet);
+    // `first` is the step the run starts from (0, or the step a resumed run goes on from).
+    Progress(long steps, bool quiet, long first = 0);
     // After the state at `step` was processed.
     void update(long step, double time, int evaluations, double max_relative_area_error);
     void finish();   // ends the bar's line
@@ -100,6 +139,7 @@ private:
     bool quiet_ = false;
     bool terminal_ = false;
     bool drawn_ = false;
+    long first_ = 0;
     int next_tenth_ = 1;
     Clock::time_point start_;
     Clock::time_point last_draw_;

@@ -419,6 +419,11 @@ std::uint8_t Palette::fluid(int fluid_index, int shade) {
     return static_cast<std::uint8_t>(first_fluid + f * shades + s);
 }
 
+ImageSize image_size_of(const Box& box, int image_size) {
+    const Raster raster = raster_for(box, image_size);
+    return {raster.width, raster.height};
+}
+
 Image render_diagram(const PowerDiagram& diagram, const Box& box, std::span<const Vec2> sites,
                      std::span<const int> fluid, std::span<const double> speed, const RenderDef& def) {
     const Raster raster = raster_for(box, def.image_size);

@@ -358,28 +358,17 @@ void settle_relaxed_fluids(const SceneDef& scene, Simulation& simulation) {
 
 }  // namespace
 
-Simulation make_simulation(const SceneDef& scene) {
-    const std::string where = "scene " + scene.name;
-    const detail::ScenePlan plan = detail::validate_scene(scene, [&](std::string_view) { return where; });
-    std::mt19937_64 random(scene.simulation.seed);
-    Simulation simulation;
-    State& state = simulation.state;
-    StepperDef& stepper = simulation.stepper;
-    auto start = Clock::now();
+namespace {
+
+// The definition every step of the scene uses; the target areas follow the particle order of the layouts.
+StepperDef stepper_def_of(const SceneDef& scene) {
+    StepperDef stepper;
     stepper.densities.clear();
-    for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
-        const FluidDef& fluid = scene.fluids[f];
-        const std::vector<Vec2> positions = plan.lattices[f] ? detail::hydrostatic_layout(scene, *plan.lattices[f])
-                                                             : detail::relaxed_layout(scene, fluid, random);
-        state.positions.insert(state.positions.end(), positions.begin(), positions.end());
-        state.fluid.insert(state.fluid.end(), positions.size(), static_cast<int>(f));
-        stepper.target_areas.insert(stepper.target_areas.end(), positions.size(),
+    for (const FluidDef& fluid : scene.fluids) {
+        stepper.target_areas.insert(stepper.target_areas.end(), static_cast<std::size_t>(fluid.particles),
                                     fluid.area() / static_cast<double>(fluid.particles));
         stepper.densities.push_back(fluid.density);
     }
-    state.velocities.assign(state.positions.size(), Vec2{});
-    simulation.setup.layout_ms = milliseconds_since(start);
-
     stepper.box = scene.box;
     stepper.free_surface = scene.free_surface();
     stepper.gravity = scene.simulation.gravity;
@@ -387,6 +376,37 @@ Simulation make_simulation(const SceneDef& scene) {
     stepper.dt = scene.simulation.dt;
     stepper.restitution = scene.simulation.restitution;
     stepper.solver = scene.solver;
+    return stepper;
+}
+
+}  // namespace
+
+StepperDef make_stepper_def(const SceneDef& scene) {
+    validate_scene(scene);
+    return stepper_def_of(scene);
+}
+
+Simulation make_simulation(const SceneDef& scene) {
+    const std::string where = "scene " + scene.name;
+    const detail::ScenePlan plan = detail::validate_scene(scene, [&](std::string_view) { return where; });
+    std::mt19937_64 random(scene.simulation.seed);
+    Simulation simulation;
+    State& state = simulation.state;
+    simulation.stepper = stepper_def_of(scene);
+    auto start = Clock::now();
+    for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
+        const FluidDef& fluid = scene.fluids[f];
+        const std::vector<Vec2> positions = plan.lattices[f] ? detail::hydrostatic_layout(scene, *plan.lattices[f])
+                                                             : detail::relaxed_layout(scene, fluid, random);
+        if (positions.size() != static_cast<std::size_t>(fluid.particles))
+            throw Error("scene " + scene.name + ": the layout of fluid " + std::to_string(f) + " made " +
+                        std::to_string(positions.size()) + " positions for " + std::to_string(fluid.particles) +
+                        " particles");
+        state.positions.insert(state.positions.end(), positions.begin(), positions.end());
+        state.fluid.insert(state.fluid.end(), positions.size(), static_cast<int>(f));
+    }
+    state.velocities.assign(state.positions.size(), Vec2{});
+    simulation.setup.layout_ms = milliseconds_since(start);
 
     start = Clock::now();
     settle_relaxed_fluids(scene, simulation);

@@ -46,6 +46,14 @@ struct Image {
     std::vector<std::uint8_t> pixels;   // palette indices, row-major, top row first
 };
 
+// The width and height of render_diagram's images of `box` with longer side `image_size` (for a writer
+// opened before the first frame). Throws otfluid::Error on a bad box or image size.
+struct ImageSize {
+    int width = 0;
+    int height = 0;
+};
+ImageSize image_size_of(const Box& box, int image_size);
+
 // `sites` (per cell: the centres of the free-surface arcs, which Cell does not store) may be empty only
 // when no cell has an arc; `fluid` (per cell, may be empty for one fluid) and `speed` (per cell, may be
 // empty) are optional. The image's longer side is def.image_size, y points up (top row = box.max.y), and

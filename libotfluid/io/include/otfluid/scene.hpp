@@ -188,6 +188,9 @@ struct Simulation {
     SetupReport setup;
 };
 [[nodiscard]] Simulation make_simulation(const SceneDef& scene);
+// The stepper definition alone (what make_simulation puts in Simulation::stepper), without the layout
+// work: for resuming a run from a state dump. Throws otfluid::Error if the scene does not validate.
+[[nodiscard]] StepperDef make_stepper_def(const SceneDef& scene);
 
 // The softness S = ε² ρ |g| / h of a fluid (h = sqrt(mean target area)): how far a resting particle sits
 // below its cell's centroid, in cell sizes (docs/scenes.md).

@@ -1,0 +1,46 @@
+// Resuming a run (`otfluid-run --resume DIR`): from the folder of a run that stopped (interrupted, killed,
+// or finished and now asked for more steps), the state it goes on from and what of its files it keeps, so
+// that its metrics, dumps, frames and animation end up as an uninterrupted run's would be.
+//
+// The resume point is the last state dump, state/step_K.csv (without one, the run starts over). A dump is
+// written after the metrics row, frame and animation frame of its step (run_command.cpp), so whatever
+// stopped the run, the files hold everything up to step K: rows 0…K are kept and the rest cut off, the
+// frames of steps 0…K are kept and later ones removed, and the animation goes on from its first frames
+// (GifContinuation). Docs: docs/cli.md, "Resuming a run".
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "otfluid/scene.hpp"
+#include "otfluid/stepper.hpp"
+#include "run_output.hpp"
+
+namespace otfluid_run {
+
+struct ResumePoint {
+    long step = 0;                          // the step the run goes on from
+    std::optional<otfluid::State> state;    // that step's state (from its dump); empty: start over
+    std::optional<otfluid::StepperDef> stepper;
+    MetricsPrefix metrics;                  // the rows kept, and where metrics.csv is cut
+    int frames = 0;                         // frames kept, in frames/ and the animation
+    std::optional<std::filesystem::path> gif_source;   // where the animation's first frames are
+    std::string dump;                       // "state/step_00057.csv", empty when starting over
+};
+
+// The scene of the run in `folder` (its scene.toml) with `overrides` (only simulation.steps may change).
+// Throws otfluid::Error if the folder holds no run.
+otfluid::SceneDef resumed_scene(const std::filesystem::path& folder, const std::vector<std::string>& overrides);
+
+// Where the run in `folder`, with the (possibly longer) `scene`, goes on from. Throws otfluid::Error (bad
+// input, exit 2) saying why the folder cannot be resumed: a failed run, a dump that does not read or does
+// not belong to the scene, fewer steps than already done, rows, frames or animation frames missing.
+ResumePoint find_resume_point(const std::filesystem::path& folder, const otfluid::SceneDef& scene);
+
+// Removes what the run goes on to write again: frames after the kept ones. (metrics.csv is cut when it is
+// reopened, the animation rewritten from its source.) Throws otfluid::Error.
+void remove_frames_after(const std::filesystem::path& folder, int frames);
+
+}  // namespace otfluid_run

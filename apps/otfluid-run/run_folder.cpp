@@ -1,0 +1,144 @@
+// The output folder's checks, lock and listings.
+#include "run_folder.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cstdio>
+#include <cstring>
+#include <system_error>
+
+#include "otfluid/error.hpp"
+
+namespace otfluid_run {
+
+namespace {
+
+namespace fs = std::filesystem;
+using otfluid::Error;
+
+bool exists_no_follow(const fs::path& path) {
+    std::error_code error;
+    return fs::exists(fs::symlink_status(path, error));
+}
+
+// A folder another run wrote: it has that run's scene.toml and metrics.csv, or its summary.json.
+bool holds_run(const fs::path& folder) {
+    return (exists_no_follow(folder / run_entry::scene) && exists_no_follow(folder / run_entry::metrics)) ||
+           exists_no_follow(folder / run_entry::summary);
+}
+
+// "prefix_00042.suffix" → 42; -1 if the name is not of that form.
+long numbered(std::string_view name, std::string_view prefix, std::string_view suffix) {
+    if (name.size() <= prefix.size() + suffix.size() || !name.starts_with(prefix) || !name.ends_with(suffix)) return -1;
+    const std::string_view digits = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+    long value = -1;
+    const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+    if (error != std::errc{} || end != digits.data() + digits.size() || digits.size() < 5 || value < 0) return -1;
+    return value;
+}
+
+std::vector<std::pair<long, fs::path>> numbered_files(const fs::path& folder, std::string_view prefix,
+                                                      std::string_view suffix) {
+    std::vector<std::pair<long, fs::path>> files;
+    std::error_code error;
+    for (fs::directory_iterator entry(folder, error), end; !error && entry != end; entry.increment(error)) {
+        const long k = numbered(entry->path().filename().string(), prefix, suffix);
+        if (k >= 0) files.emplace_back(k, entry->path());
+    }
+    std::sort(files.begin(), files.end());
+    return files;
+}
+
+}  // namespace
+
+std::string frame_name(long index) {
+    char name[48];
+    std::snprintf(name, sizeof name, "frame_%05ld.png", index);
+    return name;
+}
+
+bool is_temporary_name(std::string_view name) {
+    return name.size() > 1 && name.front() == '.' && name.find(".tmp-") != std::string_view::npos;
+}
+
+std::vector<fs::path> temporary_files(const fs::path& folder) {
+    std::vector<fs::path> found;
+    for (const fs::path& place : {folder, folder / run_entry::frames, folder / run_entry::state}) {
+        std::error_code error;
+        for (fs::directory_iterator entry(place, error), end; !error && entry != end; entry.increment(error))
+            if (is_temporary_name(entry->path().filename().string())) found.push_back(entry->path());
+    }
+    std::sort(found.begin(), found.end());
+    return found;
+}
+
+void remove_temporary_files(const fs::path& folder, const fs::path& keep) {
+    for (const fs::path& file : temporary_files(folder)) {
+        if (!keep.empty() && file == keep) continue;
+        std::error_code error;
+        fs::remove(file, error);
+        if (error) throw Error("cannot remove " + file.string() + ", left by an earlier run: " + error.message());
+    }
+}
+
+std::vector<std::string> check_run_folder(const fs::path& folder, std::string_view flag) {
+    const std::string named = std::string(flag) + " " + folder.string();
+    if (folder.empty()) throw Error(std::string(flag) + " must name a folder");
+    std::error_code error;
+    const fs::file_status link = fs::symlink_status(folder, error);
+    if (fs::is_symlink(link)) {
+        const fs::path target = fs::read_symlink(folder, error);
+        throw Error(named + " is a symbolic link" + (error ? "" : " (to " + target.string() + ")") +
+                    "; give the folder itself");
+    }
+    if (fs::exists(link) && !fs::is_directory(link))
+        throw Error(named + " exists and is not a folder (a file, a device or a socket)");
+    // A run inside another's folder would be taken for part of it, and removed by its --overwrite.
+    const fs::path absolute = fs::absolute(folder, error).lexically_normal();
+    for (fs::path above = absolute.parent_path(); !error && !above.empty(); above = above.parent_path()) {
+        if (holds_run(above)) throw Error(named + " is inside the folder of another run, " + above.string());
+        if (above == above.root_path()) break;
+    }
+    std::vector<std::string> found;
+    if (!fs::exists(link)) return found;
+    for (const char* name : run_entry::all)
+        if (exists_no_follow(folder / name)) found.emplace_back(name);
+    for (fs::directory_iterator entry(folder, error), end; !error && entry != end; entry.increment(error))
+        if (is_temporary_name(entry->path().filename().string())) found.push_back(entry->path().filename().string());
+    return found;
+}
+
+FolderLock::FolderLock(const fs::path& folder, std::string_view flag) {
+    handle_ = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (handle_ < 0) {
+        const int why = errno;
+        throw Error("cannot open " + std::string(flag) + " " + folder.string() + ": " + std::strerror(why));
+    }
+    if (::flock(handle_, LOCK_EX | LOCK_NB) != 0) {
+        const int why = errno;
+        ::close(handle_);
+        handle_ = -1;
+        if (why == EWOULDBLOCK)
+            throw Error(std::string(flag) + " " + folder.string() + " is in use by another otfluid-run");
+        throw Error("cannot lock " + std::string(flag) + " " + folder.string() + ": " + std::strerror(why));
+    }
+}
+
+FolderLock::~FolderLock() {
+    if (handle_ >= 0) ::close(handle_);
+}
+
+std::vector<std::pair<long, fs::path>> state_dumps(const fs::path& folder) {
+    return numbered_files(folder / run_entry::state, "step_", ".csv");
+}
+
+std::vector<std::pair<long, fs::path>> frame_files(const fs::path& folder) {
+    return numbered_files(folder / run_entry::frames, "frame_", ".png");
+}
+
+}  // namespace otfluid_run
