@@ -1,0 +1,427 @@
+// otfluid-run's runs that stop before their end: SIGINT and SIGTERM (a child process really signalled),
+// SIGKILL at any moment (really, and simulated by cutting the files of a finished run the way a kill
+// leaves them), `--resume` to the files of the uninterrupted run, the folders that cannot be resumed, the
+// checks on output folders, and failures of the output itself (a full disk, a folder removed mid-run).
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "cli_support.hpp"
+#include "otfluid/error.hpp"
+#include "otfluid/render.hpp"
+#include "otfluid/state_io.hpp"
+#include "support.hpp"
+
+#ifdef OTFLUID_RUN_EXE
+
+namespace fs = std::filesystem;
+using Catch::Matchers::Contains;
+using namespace otfluid::test::cli;
+using otfluid::test::read_text;
+using otfluid::test::write_text;
+
+namespace {
+
+// A run long enough to be signalled while it goes on; the tests resume it to a few steps past where it
+// stopped.
+const std::string small_run = "--preset drop --set fluid.0.particles=120 --frame-every 3 --dump-every 10 --image-size 48";
+
+std::vector<std::string> words(const std::string& text) {
+    std::vector<std::string> out;
+    std::istringstream in(text);
+    for (std::string word; in >> word;) out.push_back(word);
+    return out;
+}
+
+// otfluid-run started in `folder` with `arguments` (split at spaces), stdout and stderr into files there;
+// the caller signals it and waits for it.
+pid_t spawn_app(const fs::path& folder, const std::string& arguments) {
+    std::vector<std::string> args = words(arguments);
+    args.insert(args.begin(), OTFLUID_RUN_EXE);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const std::string out = (folder / "_stdout.txt").string();
+    const std::string err = (folder / "_stderr.txt").string();
+    const std::string where = folder.string();
+    const pid_t pid = ::fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+        // Only async-signal-safe calls between fork and exec.
+        if (::chdir(where.c_str()) != 0) ::_exit(127);
+        const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (o < 0 || e < 0 || ::dup2(o, 1) < 0 || ::dup2(e, 2) < 0) ::_exit(127);
+        ::execv(argv[0], argv.data());
+        ::_exit(127);
+    }
+    return pid;
+}
+
+// The wait status of a child.
+int wait_for(pid_t pid) {
+    int status = 0;
+    REQUIRE(::waitpid(pid, &status, 0) == pid);
+    return status;
+}
+
+// Lines in a file (metrics.csv rows + 1), 0 while it does not exist.
+long lines_in(const fs::path& file) {
+    const std::string text = read_text(file);
+    return static_cast<long>(std::count(text.begin(), text.end(), '\n'));
+}
+
+// Polls until metrics.csv has `rows` rows or the child ended (a minute at most).
+void wait_for_rows(const fs::path& metrics, long rows, pid_t pid) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(1);
+    while (lines_in(metrics) < rows + 1 && std::chrono::steady_clock::now() < deadline) {
+        int status = 0;
+        if (::waitpid(pid, &status, WNOHANG) == pid) FAIL("otfluid-run ended before " << rows << " rows");
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+}
+
+long summary_integer(const std::string& summary, const std::string& key) {
+    std::smatch match;
+    REQUIRE(std::regex_search(summary, match, std::regex("\"" + key + "\": (-?[0-9]+)")));
+    return std::stol(match[1].str());
+}
+
+bool has_temporary_file(const fs::path& folder) {
+    for (const std::string& file : files_under(folder))
+        if (file.find(".tmp-") != std::string::npos) return true;
+    return false;
+}
+
+// Two run folders hold the same run: the same files, byte for byte, metrics.csv without its timing
+// columns, summary.json apart (it has timings, and says whether the run was resumed).
+void require_same_run(const fs::path& expected, const fs::path& actual) {
+    std::vector<std::string> files = files_under(expected);
+    files.erase(std::remove_if(files.begin(), files.end(), [](const std::string& f) { return f.starts_with("_"); }), files.end());
+    std::vector<std::string> others = files_under(actual);
+    others.erase(std::remove_if(others.begin(), others.end(), [](const std::string& f) { return f.starts_with("_"); }), others.end());
+    REQUIRE(files == others);
+    for (const std::string& file : files) {
+        INFO(file);
+        if (file == "summary.json") continue;
+        if (file == "metrics.csv")
+            CHECK(without_timings(read_text(expected / file)) == without_timings(read_text(actual / file)));
+        else
+            CHECK(read_text(expected / file) == read_text(actual / file));
+    }
+}
+
+// A copy of a finished run as a SIGKILL after the dump of step `dump` (or before any dump, -1) leaves it:
+// later dumps gone, metrics.csv cut in the middle of a later row, a later frame, the animation only as
+// the killed writer's temporary file cut in the middle of a frame, a dump's temporary file, no summary.
+void as_killed(const fs::path& finished, const fs::path& copy, long dump, int frames_drawn) {
+    fs::remove_all(copy);
+    fs::copy(finished, copy, fs::copy_options::recursive);
+    fs::remove(copy / "summary.json");
+    for (const auto& entry : fs::directory_iterator(copy / "state")) {
+        const otfluid::StateDump d = otfluid::read_state_dump(entry.path());
+        if (d.state.step > dump) fs::remove(entry.path());
+    }
+    const std::string metrics = read_text(copy / "metrics.csv");
+    std::size_t cut = 0;
+    for (long line = 0; line < dump + 5 && cut != std::string::npos; ++line) cut = metrics.find('\n', cut + 1);
+    write_text(copy / "metrics.csv", metrics.substr(0, cut == std::string::npos ? metrics.size() : cut - 7));
+    for (const auto& entry : fs::directory_iterator(copy / "frames")) {
+        const std::string name = entry.path().filename().string();
+        if (std::stoi(name.substr(6, 5)) > frames_drawn) fs::remove(entry.path());
+    }
+    // The writer had written every frame up to the dump's, and was in the middle of the next one.
+    const std::string gif = read_text(copy / "animation.gif");
+    fs::remove(copy / "animation.gif");
+    const int needed = dump < 0 ? 0 : static_cast<int>(dump / 4 + 1);
+    std::size_t lo = 0;
+    std::size_t hi = gif.size();
+    while (lo + 1 < hi) {   // the shortest prefix with `needed` complete frames
+        const std::size_t mid = (lo + hi) / 2;
+        write_text(copy / ".animation.gif.tmp-4242", gif.substr(0, mid));
+        int complete = -1;   // a file cut inside its header has no frames at all
+        try {
+            complete = otfluid::gif_complete_frames(copy / ".animation.gif.tmp-4242");
+        } catch (const otfluid::Error&) {
+        }
+        (complete >= needed ? hi : lo) = mid;
+    }
+    write_text(copy / ".animation.gif.tmp-4242", gif.substr(0, hi + 100));
+    write_text(copy / "state" / ".step_00063.csv.tmp-4242", "id,fluid\n0,");
+}
+
+}  // namespace
+
+TEST_CASE("SIGINT and SIGTERM end a run between steps with its final state, a playable animation and exit 130 or 143", "[cli][resume]") {
+    for (const int signal : {SIGINT, SIGTERM}) {
+        const std::string name = signal == SIGINT ? "SIGINT" : "SIGTERM";
+        DYNAMIC_SECTION(name) {
+            const fs::path folder = scratch_folder("signal-" + name);
+            const pid_t pid = spawn_app(folder, small_run + " --steps 100000 --out run");
+            wait_for_rows(folder / "run" / "metrics.csv", 12, pid);
+            REQUIRE(::kill(pid, signal) == 0);
+            const int status = wait_for(pid);
+            REQUIRE(WIFEXITED(status));
+            CHECK(WEXITSTATUS(status) == 128 + signal);
+
+            const fs::path run = folder / "run";
+            const std::string summary = read_text(run / "summary.json");
+            CHECK_THAT(summary, Contains("\"status\": \"interrupted\"") && Contains("\"interrupted_by\": \"" + name + "\"") &&
+                                    Contains("\"failure\": null"));
+            CHECK(summary_integer(summary, "exit_code") == 128 + signal);
+            const long k = summary_integer(summary, "steps_completed");
+            CHECK(k >= 12);
+            // The step under way when the signal came was finished and recorded; nothing after it.
+            CHECK(read_metrics(run / "metrics.csv").rows.size() == static_cast<std::size_t>(k + 1));
+            const otfluid::StateDump dump = otfluid::read_state_dump(run / "state" / otfluid::state_dump_name(k));
+            CHECK(dump.state.step == k);
+            const int frames = static_cast<int>(k / 3 + 1);
+            CHECK(decode_gif(run / "animation.gif").frames == frames);
+            CHECK(otfluid::gif_complete_frames(run / "animation.gif") == frames);
+            CHECK(summary_integer(summary, "frame_count") == frames);
+            CHECK_FALSE(has_temporary_file(run));
+            const std::vector<std::string> err = lines_of(read_text(folder / "_stderr.txt"));
+            REQUIRE_FALSE(err.empty());
+            CHECK_THAT(err.back(), Contains("interrupted by " + name + " at step " + std::to_string(k)) &&
+                                       Contains(otfluid::state_dump_name(k)) && Contains("go on with: otfluid-run --resume run"));
+
+            // Resumed a little further, it gives the files of a run that went there at once.
+            const std::string steps = " --steps " + std::to_string(k + 8);
+            const Outcome resumed = run_app(folder, "--resume run --quiet" + steps);
+            REQUIRE(resumed.code == 0);
+            CHECK_THAT(read_text(run / "summary.json"), Contains("\"resumed_from_step\": " + std::to_string(k)));
+            REQUIRE(run_app(folder, small_run + steps + " --quiet --out whole").code == 0);
+            require_same_run(folder / "whole", run);
+        }
+    }
+}
+
+TEST_CASE("a run killed at any moment resumes to the files of the uninterrupted run", "[cli][resume]") {
+    const fs::path folder = scratch_folder("kill");
+    const std::string run = "--preset drop --set fluid.0.particles=120 --frame-every 4 --dump-every 7 --image-size 48 --steps 60";
+    REQUIRE(run_app(folder, run + " --quiet --out whole").code == 0);
+
+    SECTION("really killed, at three moments") {
+        for (const long rows : {2, 20, 45}) {
+            INFO("killed after " << rows << " rows");
+            fs::remove_all(folder / "killed");
+            const pid_t pid = spawn_app(folder, run + " --quiet --out killed");
+            wait_for_rows(folder / "killed" / "metrics.csv", rows, pid);
+            ::kill(pid, SIGKILL);
+            wait_for(pid);
+            const Outcome resumed = run_app(folder, "--resume killed --quiet");
+            INFO(resumed.err);
+            REQUIRE(resumed.code == 0);
+            require_same_run(folder / "whole", folder / "killed");
+            CHECK_FALSE(has_temporary_file(folder / "killed"));
+        }
+    }
+
+    SECTION("files cut as a kill leaves them, after each dump and before the first") {
+        for (const long dump : {-1L, 0L, 7L, 28L, 56L}) {
+            INFO("killed after the dump of step " << dump);
+            as_killed(folder / "whole", folder / "cut", dump, static_cast<int>(dump / 4 + 2));
+            const Outcome resumed = run_app(folder, "--resume cut --quiet");
+            INFO(resumed.err);
+            REQUIRE(resumed.code == 0);
+            require_same_run(folder / "whole", folder / "cut");
+            CHECK_FALSE(has_temporary_file(folder / "cut"));
+        }
+    }
+}
+
+TEST_CASE("a finished run goes on with --steps to the files of the longer run, with and without air", "[cli][resume]") {
+    const fs::path folder = scratch_folder("longer");
+    for (const std::string& scene :
+         {std::string("--preset drop --set fluid.0.particles=120"),
+          std::string("--preset rayleigh-taylor --set fluid.0.particles=60 --set fluid.1.particles=60 --solver lbfgs")}) {
+        INFO(scene);
+        const std::string run = scene + " --frame-every 4 --dump-every 10 --image-size 48 --quiet";
+        fs::remove_all(folder / "whole");
+        fs::remove_all(folder / "short");
+        REQUIRE(run_app(folder, run + " --steps 33 --out whole").code == 0);
+        // 23 is neither a frame nor a dump step of the longer run: its final frame and dump must go.
+        REQUIRE(run_app(folder, run + " --steps 23 --out short").code == 0);
+        CHECK(fs::exists(folder / "short" / "state" / "step_00023.csv"));
+        const Outcome resumed = run_app(folder, "--resume short --steps 33");
+        REQUIRE(resumed.code == 0);
+        CHECK_THAT(resumed.out, Contains("steps 23–33 (resumed)"));
+        require_same_run(folder / "whole", folder / "short");
+        const Outcome again = run_app(folder, "--resume short");
+        CHECK(again.code == 0);
+        CHECK_THAT(again.out, Contains("is complete at step 33"));
+    }
+}
+
+TEST_CASE("a folder that cannot be resumed says why, exits 2 and is left as it was", "[cli][resume]") {
+    const fs::path folder = scratch_folder("not-resumable");
+    const std::string run = small_run + " --quiet --steps 23";
+    REQUIRE(run_app(folder, run + " --out run").code == 0);
+    REQUIRE(run_app(folder, small_run + " --quiet --steps 5 --set simulation.dt=0.5 --out failed").code == 1);
+    write_text(folder / "file.txt", "x\n");
+    fs::create_directories(folder / "empty");
+    fs::create_directory_symlink("run", folder / "link");
+
+    // Copies of the run, each spoiled in one way.
+    const auto spoiled = [&](const std::string& name, const auto& spoil) {
+        fs::remove_all(folder / name);
+        fs::copy(folder / "run", folder / name, fs::copy_options::recursive);
+        spoil(folder / name);
+    };
+    spoiled("fewer-rows", [](const fs::path& f) {
+        const std::vector<std::string> lines = lines_of(read_text(f / "metrics.csv"));
+        std::string text;
+        for (std::size_t k = 0; k < 10; ++k) text += lines[k] + "\n";
+        write_text(f / "metrics.csv", text);
+    });
+    spoiled("no-frame", [](const fs::path& f) { fs::remove(f / "frames" / "frame_00002.png"); });
+    spoiled("no-gif", [](const fs::path& f) { fs::remove(f / "animation.gif"); });
+    spoiled("bad-dump", [](const fs::path& f) {
+        std::string text = read_text(f / "state" / "step_00023.csv");
+        text.replace(text.rfind(",0."), 3, ",x.");
+        write_text(f / "state" / "step_00023.csv", text);
+    });
+    spoiled("other-scene", [](const fs::path& f) {
+        std::string text = read_text(f / "scene.toml");
+        text.replace(text.find("particles = 120"), 15, "particles = 100");
+        write_text(f / "scene.toml", text);
+    });
+
+    struct Case {
+        std::string arguments;
+        std::vector<std::string> message;
+    };
+    const std::vector<Case> cases = {
+        {"--resume missing", {"--resume missing: no such folder"}},
+        {"--resume file.txt", {"is not a folder"}},
+        {"--resume empty", {"holds no run to resume"}},
+        {"--resume link", {"symbolic link"}},
+        {"--resume ''", {"--resume must name the folder of a run"}},
+        {"--resume run --solver lbfgs", {"--solver cannot be given with --resume"}},
+        {"--resume run --out elsewhere", {"--out cannot be given with --resume"}},
+        {"--resume run --set simulation.dt=0.1", {"--set cannot be given with --resume"}},
+        {"scene.toml --resume run", {"a scene file cannot be given with --resume"}},
+        {"--resume run --steps 5", {"at step 23, beyond --steps 5", "cannot go back"}},
+        {"--resume run --steps -1", {"simulation.steps", "--steps -1 stands for"}},
+        {"--resume failed", {"the run failed", "left_box", "would fail the same way"}},
+        {"--resume fewer-rows --steps 30", {"metrics.csv has no row for step 23"}},
+        {"--resume no-frame --steps 30", {"frames/frame_00002.png is missing"}},
+        {"--resume no-gif --steps 30", {"animation.gif is missing"}},
+        {"--resume bad-dump --steps 30", {"step_00023.csv:", "\"x."}},
+        {"--resume other-scene --steps 30", {"cannot resume from", "120 particles, the scene 100"}},
+    };
+    for (const Case& c : cases) {
+        INFO(c.arguments);
+        const std::string name = words(c.arguments).size() > 1 ? words(c.arguments)[1] : "";
+        const bool folder_case = fs::is_directory(folder / name);
+        const std::vector<std::string> before = folder_case ? files_under(folder / name) : std::vector<std::string>{};
+        const std::string metrics = folder_case ? read_text(folder / name / "metrics.csv") : "";
+        const Outcome outcome = run_app(folder, c.arguments);
+        CHECK(outcome.code == 2);
+        for (const std::string& part : c.message) CHECK_THAT(outcome.err, Contains(part));
+        if (folder_case) {
+            CHECK(files_under(folder / name) == before);
+            CHECK(read_text(folder / name / "metrics.csv") == metrics);
+        }
+    }
+
+    // A folder another process works in (it holds the lock) is not touched.
+    const int handle = ::open((folder / "run").c_str(), O_RDONLY | O_DIRECTORY);
+    REQUIRE(handle >= 0);
+    REQUIRE(::flock(handle, LOCK_EX | LOCK_NB) == 0);
+    const Outcome busy = run_app(folder, "--resume run --steps 30");
+    CHECK(busy.code == 2);
+    CHECK_THAT(busy.err, Contains("in use by another otfluid-run"));
+    const Outcome busy_out = run_app(folder, small_run + " --out run --overwrite");
+    CHECK(busy_out.code == 2);
+    CHECK_THAT(busy_out.err, Contains("in use by another otfluid-run"));
+    ::close(handle);
+    CHECK(run_app(folder, "--resume run --steps 30 --quiet").code == 0);
+}
+
+TEST_CASE("output folders: symbolic links, non-folders and folders inside another run are refused", "[cli][resume]") {
+    const fs::path folder = scratch_folder("out-folders");
+    REQUIRE(run_app(folder, small_run + " --quiet --steps 1 --out run").code == 0);
+    fs::create_directories(folder / "target");
+    fs::create_directory_symlink("target", folder / "link");
+    write_text(folder / "file.txt", "x\n");
+    for (const auto& [out, message] : std::vector<std::pair<std::string, std::string>>{
+             {"link", "is a symbolic link (to target)"},
+             {"/dev/null", "exists and is not a folder"},
+             {"file.txt", "exists and is not a folder"},
+             {"run/frames", "is inside the folder of another run"},
+             {"run/new/deeper", "is inside the folder of another run"}}) {
+        INFO(out);
+        const Outcome outcome = run_app(folder, small_run + " --steps 1 --out " + out);
+        CHECK(outcome.code == 2);
+        CHECK_THAT(outcome.err, Contains(message));
+    }
+    CHECK(files_under(folder / "target").empty());
+    CHECK_FALSE(fs::exists(folder / "run" / "new"));
+    CHECK(fs::is_character_file("/dev/null"));
+}
+
+TEST_CASE("--overwrite removes the temporary files a killed run left, which count as a run", "[cli][resume]") {
+    const fs::path folder = scratch_folder("stale");
+    fs::create_directories(folder / "out" / "state");
+    write_text(folder / "out" / ".animation.gif.tmp-12345", "GIF89a");
+    write_text(folder / "out" / "state" / ".step_00003.csv.tmp-12345", "id,");
+    const Outcome refused = run_app(folder, small_run + " --quiet --steps 2 --out out");
+    CHECK(refused.code == 2);
+    CHECK_THAT(refused.err, Contains("already holds a run") && Contains(".animation.gif.tmp-12345"));
+    const Outcome replaced = run_app(folder, small_run + " --quiet --steps 2 --out out --overwrite");
+    REQUIRE(replaced.code == 0);
+    CHECK_FALSE(has_temporary_file(folder / "out"));
+    CHECK(decode_gif(folder / "out" / "animation.gif").frames == 2);
+}
+
+TEST_CASE("a failed animation write is reported, and neither summary.json nor the last line names the animation", "[cli][resume]") {
+    const fs::path folder = scratch_folder("full-disk");
+    // A full disk, as a file size limit (512-byte blocks) that the growing GIF reaches first: its frames
+    // at 160 pixels take a few kB each, a dump of 120 particles some 20 kB.
+    const std::string limited = "trap '' XFSZ; ulimit -f 60; exec '" OTFLUID_RUN_EXE "'";
+    const std::string command = "cd '" + folder.string() + "' && (" + limited +
+                                " --preset drop --set fluid.0.particles=120 --steps 80 --frame-every 1 --image-size 160 "
+                                "--no-frames --out limited) > _stdout.txt 2> _stderr.txt";
+    const int status = std::system(command.c_str());
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 1);
+    const std::string err = read_text(folder / "_stderr.txt");
+    CHECK_THAT(err, Contains("cannot write") && Contains("animation.gif"));
+    const std::vector<std::string> err_lines = lines_of(err);
+    REQUIRE_FALSE(err_lines.empty());
+    CHECK_THAT(err_lines.back(), Contains("the run failed") && !Contains("animation.gif"));
+    const std::string summary = read_text(folder / "limited" / "summary.json");
+    CHECK_THAT(summary, Contains("\"animation\": null") && Contains("\"status\": \"failed\""));
+    CHECK_FALSE(fs::exists(folder / "limited" / "animation.gif"));
+    CHECK_FALSE(has_temporary_file(folder / "limited"));
+}
+
+TEST_CASE("a run whose folder is removed while it goes on fails and says nothing is left", "[cli][resume]") {
+    const fs::path folder = scratch_folder("removed");
+    const pid_t pid = spawn_app(folder, small_run + " --steps 100000 --out gone");
+    wait_for_rows(folder / "gone" / "metrics.csv", 5, pid);
+    // Moved away in one step (rename), then removed: the run cannot write into it between the two.
+    fs::rename(folder / "gone", folder / "removed");
+    fs::remove_all(folder / "removed");
+    const int status = wait_for(pid);
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 1);
+    const std::vector<std::string> err = lines_of(read_text(folder / "_stderr.txt"));
+    REQUIRE_FALSE(err.empty());
+    CHECK_THAT(err.back(), Contains("the output folder gone/ is gone") && Contains("nothing of the run is left"));
+    CHECK_FALSE(fs::exists(folder / "gone"));
+}
+
+#endif  // OTFLUID_RUN_EXE
