@@ -370,6 +370,22 @@ TEST_CASE("output folders: symbolic links, non-folders and folders inside anothe
     CHECK(files_under(folder / "target").empty());
     CHECK_FALSE(fs::exists(folder / "run" / "new"));
     CHECK(fs::is_character_file("/dev/null"));
+
+    // `solve` writes no file into a run's folder (run/metrics.csv would replace the run's own), nor its two
+    // outputs to one file.
+    write_sites(folder / "sites.csv", 30, 5);
+    const std::string metrics = read_text(folder / "run" / "metrics.csv");
+    for (const std::string& flags : {std::string("--out run/metrics.csv"), std::string("--out r.csv --json run/x.json")}) {
+        INFO(flags);
+        const Outcome outcome = run_app(folder, "solve --sites sites.csv " + flags);
+        CHECK(outcome.code == 2);
+        CHECK_THAT(outcome.err, Contains("is inside the folder of a run") && Contains("run"));
+    }
+    CHECK(read_text(folder / "run" / "metrics.csv") == metrics);
+    const Outcome same = run_app(folder, "solve --sites sites.csv --out r.csv --json ./r.csv");
+    CHECK(same.code == 2);
+    CHECK_THAT(same.err, Contains("name the same file"));
+    CHECK_FALSE(fs::exists(folder / "r.csv"));
 }
 
 TEST_CASE("--overwrite removes the temporary files a killed run left, which count as a run", "[cli][resume]") {

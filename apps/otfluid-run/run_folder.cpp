@@ -86,6 +86,17 @@ void remove_temporary_files(const fs::path& folder, const fs::path& keep) {
     }
 }
 
+std::optional<fs::path> enclosing_run(const fs::path& path) {
+    std::error_code error;
+    const fs::path absolute = fs::absolute(path, error).lexically_normal();
+    if (error) return std::nullopt;
+    for (fs::path above = absolute.parent_path(); !above.empty(); above = above.parent_path()) {
+        if (holds_run(above)) return above;
+        if (above == above.root_path()) break;
+    }
+    return std::nullopt;
+}
+
 std::vector<std::string> check_run_folder(const fs::path& folder, std::string_view flag) {
     const std::string named = std::string(flag) + " " + folder.string();
     if (folder.empty()) throw Error(std::string(flag) + " must name a folder");
@@ -98,12 +109,7 @@ std::vector<std::string> check_run_folder(const fs::path& folder, std::string_vi
     }
     if (fs::exists(link) && !fs::is_directory(link))
         throw Error(named + " exists and is not a folder (a file, a device or a socket)");
-    // A run inside another's folder would be taken for part of it, and removed by its --overwrite.
-    const fs::path absolute = fs::absolute(folder, error).lexically_normal();
-    for (fs::path above = absolute.parent_path(); !error && !above.empty(); above = above.parent_path()) {
-        if (holds_run(above)) throw Error(named + " is inside the folder of another run, " + above.string());
-        if (above == above.root_path()) break;
-    }
+    if (const auto run = enclosing_run(folder)) throw Error(named + " is inside the folder of another run, " + run->string());
     std::vector<std::string> found;
     if (!fs::exists(link)) return found;
     for (const char* name : run_entry::all)

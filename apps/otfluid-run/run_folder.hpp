@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -27,6 +28,11 @@ inline constexpr const char* all[] = {frames, state, metrics, gif, scene, summar
 // entries of an earlier run in it, temporary files included (none if it does not exist). Throws
 // otfluid::Error.
 std::vector<std::string> check_run_folder(const std::filesystem::path& folder, std::string_view flag);
+
+// The nearest folder above `path` that holds a run (its scene.toml and metrics.csv, or its summary.json),
+// if any: no output goes inside another run's folder, where it would be taken for part of that run (or
+// replace one of its files) and be removed by its --overwrite.
+std::optional<std::filesystem::path> enclosing_run(const std::filesystem::path& path);
 
 // Whether a file name is that of a temporary file (".NAME.tmp-PID", files.hpp), left by a killed run.
 bool is_temporary_name(std::string_view name);

@@ -21,7 +21,9 @@
 #include "otfluid/files.hpp"
 #include "otfluid/format.hpp"
 #include "otfluid/ot_solver.hpp"
+#include "otfluid/scene.hpp"
 #include "otfluid/version.hpp"
+#include "run_folder.hpp"
 #include "run_output.hpp"
 
 namespace otfluid_run {
@@ -94,6 +96,12 @@ SolveInput read_input(const SolveOptions& options) {
         if (sites.column_index(column) < 0)
             throw Error(options.sites + ": no column \"" + column + "\" (the header needs x,y and optionally weight)");
     if (sites.rows.empty()) throw Error(options.sites + ": no sites");
+    // As many as a scene may have particles: the solve's memory grows alike.
+    if (sites.rows.size() > static_cast<std::size_t>(otfluid::SceneLimits::max_particles))
+        throw Error(options.sites + ": " + std::to_string(sites.rows.size()) + " sites, more than the " +
+                    std::to_string(otfluid::SceneLimits::max_particles) + " otfluid solves for (about " +
+                    otfluid::rounded_text(static_cast<double>(sites.rows.size()) * otfluid::SceneLimits::bytes_per_particle / 1e9, 2) +
+                    " GB of memory)");
     const int x = sites.column_index("x");
     const int y = sites.column_index("y");
     const int w = sites.column_index("weight");
@@ -221,6 +229,7 @@ void check_output_file(const std::string& flag, const std::string& path) {
     const fs::path folder = out.parent_path();
     if (!folder.empty() && !fs::is_directory(folder, error))
         throw Error(flag + " " + path + ": the folder " + folder.string() + " does not exist");
+    if (const auto run = enclosing_run(out)) throw Error(flag + " " + path + " is inside the folder of a run, " + run->string());
 }
 
 void write_output(const std::string& path, const std::string& text) {
@@ -267,6 +276,11 @@ int run_solve(const SolveOptions& options) {
     if (!options.json.empty()) check_output_file("--json", options.json);
     if (options.out == "-" && options.json == "-")
         throw Error("--out - and --json - would both write to standard output: send one of them to a file");
+    std::error_code error;
+    if (options.out != "-" && !options.json.empty() && options.json != "-" &&
+        fs::weakly_canonical(fs::absolute(options.out), error).lexically_normal() ==
+            fs::weakly_canonical(fs::absolute(options.json), error).lexically_normal())
+        throw Error("--out " + options.out + " and --json " + options.json + " name the same file");
     const SolveInput in = read_input(options);
 
     const bool terminal = ::isatty(STDERR_FILENO) == 1;
