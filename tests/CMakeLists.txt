@@ -20,12 +20,24 @@ endif()
 catch_discover_tests(otfluid-tests PROPERTIES TIMEOUT 600)
 
 # Install into a temporary prefix, then configure and build tiny consumers with find_package(otfluid): one
-# of the whole package, one of COMPONENTS core only.
-add_test(NAME install_and_find_package
-  COMMAND ${CMAKE_COMMAND}
-    -DOTFLUID_BUILD_DIR=${PROJECT_BINARY_DIR}
-    -DOTFLUID_WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
-    -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
-    -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
-set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 900)
+# of the whole package, one of COMPONENTS core only. (Not in a sanitizer build: its libraries need the
+# sanitizer runtimes, which a consumer does not link.)
+if(NOT OTFLUID_SANITIZE)
+  add_test(NAME install_and_find_package
+    COMMAND ${CMAKE_COMMAND}
+      -DOTFLUID_BUILD_DIR=${PROJECT_BINARY_DIR}
+      -DOTFLUID_WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+      -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+      -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+  set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 900)
+endif()
+
+# A short run of each libFuzzer target (fuzz/run_fuzzers.sh: its own clang build under this build tree,
+# then 15 s per target on the seed corpus); skipped (exit 77) where clang++ or libFuzzer is missing. It
+# takes both processors, so ctest runs it alone.
+if(NOT OTFLUID_SANITIZE AND NOT OTFLUID_FUZZ)
+  add_test(NAME fuzz_smoke
+    COMMAND bash ${PROJECT_SOURCE_DIR}/fuzz/run_fuzzers.sh --seconds 15 --build ${PROJECT_BINARY_DIR}/fuzz)
+  set_tests_properties(fuzz_smoke PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77 PROCESSORS 2 LABELS fuzz)
+endif()

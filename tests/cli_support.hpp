@@ -1,4 +1,4 @@
-// Shared by the tests of otfluid-run (test_cli.cpp, test_cli_resume.cpp): running the binary and reading
+// Shared by the tests of otfluid-run (test_cli.cpp, test_cli_robustness.cpp): running the binary and reading
 // back what it writes (CSV, metrics with their text column, PNG with libpng, GIF with giflib).
 #pragma once
 

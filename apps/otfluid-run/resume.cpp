@@ -1,7 +1,6 @@
 // Finding where a run goes on from, and checking that everything it keeps is there.
 #include "resume.hpp"
 
-#include <regex>
 #include <system_error>
 
 #include "otfluid/error.hpp"
@@ -24,11 +23,13 @@ std::string failure_of(const fs::path& folder) {
     if (!fs::is_regular_file(folder / run_entry::summary, error)) return {};
     const std::string text =
         otfluid::read_text_file(folder / run_entry::summary, "summary file", otfluid::max_scene_file_bytes);
-    static const std::regex failed(R"re("status": "failed")re");
-    if (!std::regex_search(text, failed)) return {};
-    static const std::regex reason(R"re("failure": "([^"\\]*))re");
-    std::smatch match;
-    return std::regex_search(text, match, reason) ? match[1].str() : std::string("see its summary.json");
+    if (text.find("\"status\": \"failed\"") == std::string::npos) return {};
+    // The message up to its first quote or escape: enough to say why.
+    const std::string key = "\"failure\": \"";
+    const std::size_t begin = text.find(key);
+    if (begin == std::string::npos) return "see its summary.json";
+    const std::size_t from = begin + key.size();
+    return text.substr(from, text.find_first_of("\"\\", from) - from);
 }
 
 // The dump must be of this scene: its particles, fluids, target areas (bit for bit, as the scene makes

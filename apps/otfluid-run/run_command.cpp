@@ -487,7 +487,10 @@ otfluid::Simulation set_up(const otfluid::SceneDef& scene, const RunOptions& opt
 
 void apply_threads(const RunOptions& options) {
     if (!options.threads) return;
-    if (*options.threads < 1) throw Error("--threads " + std::to_string(*options.threads) + ": must be at least 1");
+    // Results do not depend on it; far more threads than cores would only exhaust the machine.
+    constexpr int max_threads = 256;
+    if (*options.threads < 1 || *options.threads > max_threads)
+        throw Error("--threads " + std::to_string(*options.threads) + ": must lie in [1, " + std::to_string(max_threads) + "]");
     otfluid::set_thread_count(*options.threads);
 }
 

@@ -61,6 +61,7 @@ otfluid::Box parse_box(const std::string& text) {
     const otfluid::Box box{{values[0], values[1]}, {values[2], values[3]}};
     if (!(box.width() > 0.0) || !(box.height() > 0.0))
         throw Error("--box " + text + ": empty or inverted box (X1 must exceed X0 and Y1 exceed Y0)");
+    if (const std::string why = otfluid::box_limit_violation(box); !why.empty()) throw Error("--box " + text + ": " + why);
     return box;
 }
 

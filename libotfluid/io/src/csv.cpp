@@ -87,8 +87,10 @@ std::vector<double> CsvTable::column(std::string_view name) const {
 }
 
 CsvTable read_csv(const std::filesystem::path& file) {
-    const std::string text = read_text_file(file, "CSV file", max_data_file_bytes);
+    return parse_csv(read_text_file(file, "CSV file", max_data_file_bytes), file);
+}
 
+CsvTable parse_csv(std::string_view text, const std::filesystem::path& file) {
     CsvTable table;
     table.source = file;
     const std::string name = file.string();

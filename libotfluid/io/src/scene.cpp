@@ -18,6 +18,21 @@
 
 namespace otfluid {
 
+std::string box_limit_violation(const Box& box) {
+    // Power diagrams square distances and integrate their squares over cells (second moments, ~ side⁴):
+    // corners beyond ±1e50 or sides below 1e-50 would overflow or underflow them. Sides below 1e-6 of the
+    // corners' magnitude would leave positions in the box too few distinct doubles.
+    const double largest = std::max({std::abs(box.min.x), std::abs(box.min.y), std::abs(box.max.x), std::abs(box.max.y)});
+    const double side = std::min(box.width(), box.height());
+    if (!(largest <= SceneLimits::max_coordinate))
+        return "its corners must lie within ±" + number_text(SceneLimits::max_coordinate);
+    if (!(side >= SceneLimits::min_side) || !(side >= SceneLimits::min_relative_side * largest))
+        return "its sides must be at least " + number_text(SceneLimits::min_side) + " long and at least " +
+               number_text(SceneLimits::min_relative_side) + " of its largest corner coordinate (" +
+               detail::format_number(largest) + ")";
+    return {};
+}
+
 double Shape::area() const {
     return kind == Kind::disk ? std::numbers::pi * radius * radius : rectangle.area();
 }
@@ -130,19 +145,8 @@ private:
         if (!std::isfinite(box.width()) || !std::isfinite(box.height()) || !std::isfinite(box.area()))
             fail("box", vec_text(box.min) + "–" + vec_text(box.max),
                  "its width, height or area (" + rounded_text(box.area()) + ") overflows a double");
-        // Power diagrams square distances and integrate their squares over cells (second moments, ~ side⁴):
-        // corners beyond ±1e50 or sides below 1e-50 would overflow or underflow them. Sides below 1e-6 of the
-        // corners' magnitude would leave positions in the box too few distinct doubles.
-        const double largest = std::max({std::abs(box.min.x), std::abs(box.min.y), std::abs(box.max.x), std::abs(box.max.y)});
-        const double side = std::min(box.width(), box.height());
-        if (largest > SceneLimits::max_coordinate)
-            fail("box", vec_text(box.min) + "–" + vec_text(box.max),
-                 "its corners must lie within ±" + number_text(SceneLimits::max_coordinate));
-        if (side < SceneLimits::min_side || side < SceneLimits::min_relative_side * largest)
-            fail("box", vec_text(box.min) + "–" + vec_text(box.max),
-                 "its sides must be at least " + number_text(SceneLimits::min_side) + " long and at least " +
-                     number_text(SceneLimits::min_relative_side) + " of its largest corner coordinate (" +
-                     format_number(largest) + ")");
+        if (const std::string why = box_limit_violation(box); !why.empty())
+            fail("box", vec_text(box.min) + "–" + vec_text(box.max), why);
     }
 
     ScenePlan check_fluids() const {

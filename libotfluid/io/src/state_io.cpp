@@ -54,6 +54,8 @@ template <class... Lambdas>
 struct Overloaded : Lambdas... {
     using Lambdas::operator()...;
 };
+template <class... Lambdas>
+Overloaded(Lambdas...) -> Overloaded<Lambdas...>;
 
 template <class T>
 constexpr bool is_per_particle = false;
@@ -98,7 +100,7 @@ long whole_number(double value, const std::string& where, std::string_view what)
 
 class DumpReader {
 public:
-    explicit DumpReader(const std::filesystem::path& file) : table_(read_csv(file)), name_(file.string()) {}
+    explicit DumpReader(CsvTable table) : table_(std::move(table)), name_(table_.source.string()) {}
 
     StateDump read() {
         StateDump dump;
@@ -270,7 +272,11 @@ void write_state_dump(const std::filesystem::path& file, const StateDump& dump) 
     write_file_atomically(file, format_state_dump(dump));
 }
 
-StateDump read_state_dump(const std::filesystem::path& file) { return DumpReader(file).read(); }
+StateDump read_state_dump(const std::filesystem::path& file) { return DumpReader(read_csv(file)).read(); }
+
+StateDump parse_state_dump(std::string_view text, const std::filesystem::path& source) {
+    return DumpReader(parse_csv(text, source)).read();
+}
 
 std::string state_dump_name(long step) {
     char name[48];

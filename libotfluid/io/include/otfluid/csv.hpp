@@ -28,5 +28,7 @@ struct CsvTable {
 };
 // Reads `file` (a regular file of at most max_data_file_bytes, otfluid/files.hpp).
 CsvTable read_csv(const std::filesystem::path& file);
+// The same from text already in memory; `source` names it in messages and in CsvTable::source.
+CsvTable parse_csv(std::string_view text, const std::filesystem::path& source);
 
 }  // namespace otfluid

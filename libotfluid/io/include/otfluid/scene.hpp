@@ -35,6 +35,10 @@ struct SceneLimits {
     static constexpr int max_nesting = 32;
 };
 
+// Why `box` is outside the box limits of SceneLimits (corners, side lengths), or "" when it is inside them;
+// also used by `otfluid-run solve --box`.
+std::string box_limit_violation(const Box& box);
+
 struct Shape {
     enum class Kind { disk, rectangle };
     Kind kind = Kind::disk;

@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "otfluid/stepper.hpp"
@@ -55,6 +56,8 @@ void write_state_dump(const std::filesystem::path& file, const StateDump& dump);
 // sequence, a fluid index or step that is not a non-negative integer, a non-positive target area, a
 // negative area, a bad free_surface line.
 StateDump read_state_dump(const std::filesystem::path& file);
+// The same from text already in memory; `source` names it in messages.
+StateDump parse_state_dump(std::string_view text, const std::filesystem::path& source);
 
 // "step_00042.csv": the name of the dump of step k under a run's state/ folder (at least five digits).
 std::string state_dump_name(long step);

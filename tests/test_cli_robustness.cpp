@@ -1,9 +1,11 @@
-// otfluid-run's runs that stop before their end: SIGINT and SIGTERM (a child process really signalled),
-// SIGKILL at any moment (really, and simulated by cutting the files of a finished run the way a kill
-// leaves them), `--resume` to the files of the uninterrupted run, the folders that cannot be resumed, the
-// checks on output folders, and failures of the output itself (a full disk, a folder removed mid-run).
+// otfluid-run against what goes wrong around it: runs that stop before their end (SIGINT and SIGTERM to a
+// child process, SIGKILL at any moment, really and simulated by cutting a finished run's files the way a
+// kill leaves them), `--resume` to the files of the uninterrupted run, folders that cannot be resumed,
+// checks on output folders, failures of the output itself (a full disk, a folder removed mid-run), and the
+// hostile inputs of the issue 11 audit, each refused with exit code 2.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -163,7 +165,7 @@ void as_killed(const fs::path& finished, const fs::path& copy, long dump, int fr
 
 }  // namespace
 
-TEST_CASE("SIGINT and SIGTERM end a run between steps with its final state, a playable animation and exit 130 or 143", "[cli][resume]") {
+TEST_CASE("SIGINT and SIGTERM end a run between steps with its final state, a playable animation and exit 130 or 143", "[cli][robustness]") {
     for (const int signal : {SIGINT, SIGTERM}) {
         const std::string name = signal == SIGINT ? "SIGINT" : "SIGTERM";
         DYNAMIC_SECTION(name) {
@@ -207,7 +209,7 @@ TEST_CASE("SIGINT and SIGTERM end a run between steps with its final state, a pl
     }
 }
 
-TEST_CASE("a run killed at any moment resumes to the files of the uninterrupted run", "[cli][resume]") {
+TEST_CASE("a run killed at any moment resumes to the files of the uninterrupted run", "[cli][robustness]") {
     const fs::path folder = scratch_folder("kill");
     const std::string run = "--preset drop --set fluid.0.particles=120 --frame-every 4 --dump-every 7 --image-size 48 --steps 60";
     REQUIRE(run_app(folder, run + " --quiet --out whole").code == 0);
@@ -241,7 +243,7 @@ TEST_CASE("a run killed at any moment resumes to the files of the uninterrupted 
     }
 }
 
-TEST_CASE("a finished run goes on with --steps to the files of the longer run, with and without air", "[cli][resume]") {
+TEST_CASE("a finished run goes on with --steps to the files of the longer run, with and without air", "[cli][robustness]") {
     const fs::path folder = scratch_folder("longer");
     for (const std::string& scene :
          {std::string("--preset drop --set fluid.0.particles=120"),
@@ -264,7 +266,7 @@ TEST_CASE("a finished run goes on with --steps to the files of the longer run, w
     }
 }
 
-TEST_CASE("a folder that cannot be resumed says why, exits 2 and is left as it was", "[cli][resume]") {
+TEST_CASE("a folder that cannot be resumed says why, exits 2 and is left as it was", "[cli][robustness]") {
     const fs::path folder = scratch_folder("not-resumable");
     const std::string run = small_run + " --quiet --steps 23";
     REQUIRE(run_app(folder, run + " --out run").code == 0);
@@ -350,7 +352,7 @@ TEST_CASE("a folder that cannot be resumed says why, exits 2 and is left as it w
     CHECK(run_app(folder, "--resume run --steps 30 --quiet").code == 0);
 }
 
-TEST_CASE("output folders: symbolic links, non-folders and folders inside another run are refused", "[cli][resume]") {
+TEST_CASE("output folders: symbolic links, non-folders and folders inside another run are refused", "[cli][robustness]") {
     const fs::path folder = scratch_folder("out-folders");
     REQUIRE(run_app(folder, small_run + " --quiet --steps 1 --out run").code == 0);
     fs::create_directories(folder / "target");
@@ -388,7 +390,7 @@ TEST_CASE("output folders: symbolic links, non-folders and folders inside anothe
     CHECK_FALSE(fs::exists(folder / "r.csv"));
 }
 
-TEST_CASE("--overwrite removes the temporary files a killed run left, which count as a run", "[cli][resume]") {
+TEST_CASE("--overwrite removes the temporary files a killed run left, which count as a run", "[cli][robustness]") {
     const fs::path folder = scratch_folder("stale");
     fs::create_directories(folder / "out" / "state");
     write_text(folder / "out" / ".animation.gif.tmp-12345", "GIF89a");
@@ -402,7 +404,7 @@ TEST_CASE("--overwrite removes the temporary files a killed run left, which coun
     CHECK(decode_gif(folder / "out" / "animation.gif").frames == 2);
 }
 
-TEST_CASE("a failed animation write is reported, and neither summary.json nor the last line names the animation", "[cli][resume]") {
+TEST_CASE("a failed animation write is reported, and neither summary.json nor the last line names the animation", "[cli][robustness]") {
     const fs::path folder = scratch_folder("full-disk");
     // A full disk, as a file size limit (512-byte blocks) that the growing GIF reaches first: its frames
     // at 160 pixels take a few kB each, a dump of 120 particles some 20 kB.
@@ -424,7 +426,7 @@ TEST_CASE("a failed animation write is reported, and neither summary.json nor th
     CHECK_FALSE(has_temporary_file(folder / "limited"));
 }
 
-TEST_CASE("a run whose folder is removed while it goes on fails and says nothing is left", "[cli][resume]") {
+TEST_CASE("a run whose folder is removed while it goes on fails and says nothing is left", "[cli][robustness]") {
     const fs::path folder = scratch_folder("removed");
     const pid_t pid = spawn_app(folder, small_run + " --steps 100000 --out gone");
     wait_for_rows(folder / "gone" / "metrics.csv", 5, pid);
@@ -438,6 +440,44 @@ TEST_CASE("a run whose folder is removed while it goes on fails and says nothing
     REQUIRE_FALSE(err.empty());
     CHECK_THAT(err.back(), Contains("the output folder gone/ is gone") && Contains("nothing of the run is left"));
     CHECK_FALSE(fs::exists(folder / "gone"));
+}
+
+TEST_CASE("the audit's hostile inputs exit 2 with a message naming what is wrong, and write nothing", "[cli][robustness]") {
+    const fs::path folder = scratch_folder("hostile");
+    std::string deep = "name = \"deep\"\na";
+    for (int k = 0; k < 100000; ++k) deep += ".a";
+    write_text(folder / "deep.toml", deep + " = 1\n");
+    REQUIRE(::mkfifo((folder / "pipe.toml").c_str(), 0600) == 0);
+    write_sites(folder / "sites.csv", 20, 9);
+    struct Case {
+        std::string arguments;
+        std::vector<std::string> message;
+    };
+    const std::vector<Case> cases = {
+        {"deep.toml", {"deep.toml:2", "nested 100001 deep"}},
+        {"--preset drop --set 'fluid.0.region=[{shape=\"disk\",centre=[0.5,0.5],radius=1e-200}]'", {"has area 0"}},
+        {"--preset drop --set 'box.min=[-1e308,0.0]' --set 'box.max=[1e308,1.0]'", {"overflows a double"}},
+        {"--preset drop --steps 99999999999999999999", {"--steps 99999999999999999999"}},
+        {"--preset drop --set fluid.0.particles=1000000000", {"more than the 10000000 particles", "GB"}},
+        {"--preset drop --threads 1000000", {"--threads 1000000: must lie in [1, 256]"}},
+        {"/dev/zero", {"/dev/zero", "not a regular file"}},
+        {"pipe.toml", {"pipe.toml", "not a regular file"}},
+        {"--preset ''", {"unknown preset \"\""}},
+        {"solve --sites sites.csv --box 0,0,1e60,1e60 --out r.csv", {"--box 0,0,1e60,1e60", "within ±1e+50"}},
+        {"solve --sites /dev/zero --out r.csv", {"/dev/zero", "not a regular file"}},
+        {"solve --sites pipe.toml --out r.csv", {"not a regular file"}},
+        {"solve --sites sites.csv --out ''", {"--out must name a file"}},
+    };
+    for (const Case& c : cases) {
+        INFO(c.arguments);
+        const std::string out = c.arguments.starts_with("solve") ? "" : " --out out";
+        const Outcome outcome = run_app(folder, c.arguments + out);
+        CHECK(outcome.code == 2);
+        for (const std::string& part : c.message) CHECK_THAT(outcome.err, Contains(part));
+        CHECK(outcome.err.size() < 1000);
+        CHECK_FALSE(fs::exists(folder / "out"));
+        CHECK_FALSE(fs::exists(folder / "r.csv"));
+    }
 }
 
 #endif  // OTFLUID_RUN_EXE
