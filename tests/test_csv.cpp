@@ -100,3 +100,16 @@ TEST_CASE("read_csv errors name the file, the line and the value", "[csv]") {
     CHECK_THROWS_WITH(otfluid::read_csv(folder / "missing.csv"), Contains("cannot read") && Contains("missing.csv"));
 }
 
+
+TEST_CASE("parse_csv reads text in memory as read_csv reads the file", "[csv]") {
+    const fs::path folder = scratch_folder("csv", "memory");
+    const std::string text = "# k=v\nx,y\n0.5,0.25\n1e-3,+2\n";
+    const otfluid::CsvTable from_file = otfluid::read_csv(write_text(folder / "t.csv", text));
+    const otfluid::CsvTable from_text = otfluid::parse_csv(text, "in memory");
+    CHECK(from_text.columns == from_file.columns);
+    CHECK(from_text.rows == from_file.rows);
+    CHECK(from_text.comments == from_file.comments);
+    CHECK(from_text.line_numbers == from_file.line_numbers);
+    CHECK(from_text.source == "in memory");
+    CHECK_THROWS_WITH(otfluid::parse_csv("x,y\n1,nan\n", "in memory"), Contains("in memory:2") && Contains("nan"));
+}

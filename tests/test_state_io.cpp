@@ -34,6 +34,7 @@ TEST_CASE("state dumps read back bit for bit", "[state_io]") {
     otfluid::write_state_dump(folder / "s.csv", dump);
     CHECK(read_text(folder / "s.csv").rfind("# free_surface=true\n# step=7\n# time=0.07\nid,fluid,x,y,vx,vy,weight,area,", 0) == 0);
     const otfluid::StateDump back = otfluid::read_state_dump(folder / "s.csv");
+    CHECK(otfluid::parse_state_dump(read_text(folder / "s.csv"), "memory").state.positions == dump.state.positions);
     CHECK(back.state.positions == dump.state.positions);
     CHECK(back.state.velocities == dump.state.velocities);
     CHECK(back.state.fluid == dump.state.fluid);
