@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <regex>
 #include <string>
@@ -350,6 +351,20 @@ TEST_CASE("a folder that cannot be resumed says why, exits 2 and is left as it w
     CHECK_THAT(busy_out.err, Contains("in use by another otfluid-run"));
     ::close(handle);
     CHECK(run_app(folder, "--resume run --steps 30 --quiet").code == 0);
+}
+
+TEST_CASE("a dump that its solve does not reproduce (edited, or from another build) resumes with a warning", "[cli][robustness]") {
+    const fs::path folder = scratch_folder("edited-dump");
+    REQUIRE(run_app(folder, small_run + " --quiet --steps 12 --out run").code == 0);
+    // One weight moved by a few units in its last place: still a converged state, but not the run's.
+    const fs::path dump = folder / "run" / "state" / "step_00012.csv";
+    otfluid::StateDump edited = otfluid::read_state_dump(dump);
+    edited.state.weights[0] = std::nextafter(std::nextafter(edited.state.weights[0], 1.0), 1.0);
+    otfluid::write_state_dump(dump, edited);
+    const Outcome resumed = run_app(folder, "--resume run --steps 15 --quiet");
+    CHECK(resumed.code == 0);
+    CHECK_THAT(resumed.err, Contains("warning: the solve at the resumed state does not reproduce state/step_00012.csv"));
+    CHECK_THAT(read_text(folder / "run" / "summary.json"), Contains("does not reproduce"));
 }
 
 TEST_CASE("output folders: symbolic links, non-folders and folders inside another run are refused", "[cli][robustness]") {

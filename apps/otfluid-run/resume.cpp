@@ -84,20 +84,19 @@ ResumePoint find_resume_point(const fs::path& folder, const otfluid::SceneDef& s
     if (dumps.empty()) return point;   // killed before its first dump: it starts over
     point.step = dumps.back().first;
     const fs::path& dump_file = dumps.back().second;
-    point.dump = std::string(run_entry::state) + "/" + dump_file.filename().string();
+    point.dump_name = std::string(run_entry::state) + "/" + dump_file.filename().string();
     const long steps = scene.simulation.steps;
     if (point.step > steps)
         throw Error(named + ": the run is at step " + std::to_string(point.step) + ", beyond --steps " +
                     std::to_string(steps) + " (a run cannot go back; give --steps " + std::to_string(point.step) +
                     " or more)");
-    const otfluid::StateDump dump = otfluid::read_state_dump(dump_file);
+    point.dump = otfluid::read_state_dump(dump_file);
     point.stepper = otfluid::make_stepper_def(scene);
-    check_dump_fits(dump, *point.stepper, scene, point.step, dump_file.string());
-    point.state = otfluid::state_from_dump(dump, scene.fluids.size());
+    check_dump_fits(*point.dump, *point.stepper, scene, point.step, dump_file.string());
 
     point.metrics = read_metrics_prefix(folder / run_entry::metrics, point.step);
     if (point.metrics.rows.empty() || point.metrics.rows.back().step != point.step)
-        throw Error(named + ": metrics.csv has no row for step " + std::to_string(point.step) + " of " + point.dump +
+        throw Error(named + ": metrics.csv has no row for step " + std::to_string(point.step) + " of " + point.dump_name +
                     " (rows up to step " +
                     (point.metrics.rows.empty() ? std::string("none") : std::to_string(point.metrics.rows.back().step)) + ")");
 

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "otfluid/scene.hpp"
+#include "otfluid/state_io.hpp"
 #include "otfluid/stepper.hpp"
 #include "run_output.hpp"
 
@@ -22,12 +23,14 @@ namespace otfluid_run {
 
 struct ResumePoint {
     long step = 0;                          // the step the run goes on from
-    std::optional<otfluid::State> state;    // that step's state (from its dump); empty: start over
+    std::optional<otfluid::StateDump> dump; // that step's dump; empty: the run starts over
+    std::string dump_name;                  // "state/step_00057.csv"
     std::optional<otfluid::StepperDef> stepper;
     MetricsPrefix metrics;                  // the rows kept, and where metrics.csv is cut
     int frames = 0;                         // frames kept, in frames/ and the animation
     std::optional<std::filesystem::path> gif_source;   // where the animation's first frames are
-    std::string dump;                       // "state/step_00057.csv", empty when starting over
+
+    bool from_dump() const { return dump.has_value(); }
 };
 
 // The scene of the run in `folder` (its scene.toml) with `overrides` (only simulation.steps may change).

@@ -196,7 +196,7 @@ private:
     // scene.toml, metrics.csv (new, or cut to the rows kept), and a resumed run's animation.
     void open_outputs(const RunStart& start) {
         otfluid::write_file_atomically(folder_ / run_entry::scene, otfluid::to_toml(scene_));
-        if (!start.resume || !start.resume->state) {
+        if (!start.resume || !start.resume->from_dump()) {
             metrics_.emplace(folder_ / run_entry::metrics);
             return;
         }
@@ -222,7 +222,7 @@ private:
     }
 
     void run(RunStart start, const InterruptHandlers& signals) {
-        const bool resumed = start.resume && start.resume->state;
+        const bool resumed = start.resume && start.resume->from_dump();
         const long first = start.state.step;
         stepper_.emplace(std::move(start.stepper), std::move(start.state),
                          otfluid::StepOptions{.keep_boundaries = !resumed && schedule_.draws(first)});
@@ -275,13 +275,13 @@ private:
     // A resumed run whose solve at the dumped state differs from the dump (another build of otfluid, or a
     // dump edited by hand) goes on, but cannot match the uninterrupted run: it says so.
     void check_resumed_solve(const ResumePoint& point) {
-        const otfluid::StateDump dump = otfluid::read_state_dump(folder_ / point.dump);
+        const otfluid::StateDump& dump = *point.dump;
         const otfluid::OtResult& solve = stepper_->solve();
         bool same = solve.weights == dump.state.weights;
         for (std::size_t i = 0; same && i < dump.size(); ++i)
             same = solve.diagram.cells[i].area == dump.areas[i] && solve.diagram.cells[i].centroid == dump.centroids[i];
         if (!same) {
-            const std::string warning = "the solve at the resumed state does not reproduce " + point.dump +
+            const std::string warning = "the solve at the resumed state does not reproduce " + point.dump_name +
                                         " bit for bit (was it written by another build?); the run goes on from it, "
                                         "but will not match an uninterrupted run exactly";
             std::cerr << "otfluid-run: warning: " << warning << "\n";
@@ -513,19 +513,19 @@ int resume_run(const RunOptions& options, Clock::time_point started) {
     }
     apply_threads(options);
     const FolderLock lock(folder, "--resume");
-    const ResumePoint point = find_resume_point(folder, scene);
-    if (point.state && point.step == scene.simulation.steps) {
+    ResumePoint point = find_resume_point(folder, scene);
+    if (point.from_dump() && point.step == scene.simulation.steps) {
         std::cout << "otfluid-run: the run in " << folder.string() << "/ is complete at step " << point.step
                   << "; give --steps N (more than " << point.step << ") to go on\n";
         return exit_ok;
     }
     RunStart start;
-    if (point.state) {
+    if (point.from_dump()) {
         if (!options.quiet)
-            std::cerr << "otfluid-run: " << scene.name << ": going on from " << point.dump << " (step " << point.step
-                      << " of " << scene.simulation.steps << ")\n";
-        start.stepper = *point.stepper;
-        start.state = *point.state;
+            std::cerr << "otfluid-run: " << scene.name << ": going on from " << point.dump_name << " (step "
+                      << point.step << " of " << scene.simulation.steps << ")\n";
+        start.stepper = std::move(*point.stepper);
+        start.state = otfluid::state_from_dump(*point.dump, scene.fluids.size());
         remove_frames_after(folder, point.frames);
     } else {
         if (!options.quiet) std::cerr << "otfluid-run: no state dump in " << folder.string() << "/: starting over\n";
@@ -537,7 +537,7 @@ int resume_run(const RunOptions& options, Clock::time_point started) {
         for (const char* name : run_entry::all) entries.emplace_back(name);
         clear_run_folder(folder, entries, scene.output.frames);
     }
-    start.resume = point;
+    start.resume = std::move(point);
     const InterruptHandlers signals;
     SceneRun run(options, scene, folder, started, start.state.step);
     return run.execute(std::move(start), signals);
