@@ -295,6 +295,11 @@ TEST_CASE("a folder that cannot be resumed says why, exits 2 and is left as it w
         text.replace(text.rfind(",0."), 3, ",x.");
         write_text(f / "state" / "step_00023.csv", text);
     });
+    spoiled("other-size", [](const fs::path& f) {
+        std::string text = read_text(f / "scene.toml");
+        text.replace(text.find("image_size = 48"), 15, "image_size = 64");
+        write_text(f / "scene.toml", text);
+    });
     spoiled("other-scene", [](const fs::path& f) {
         std::string text = read_text(f / "scene.toml");
         text.replace(text.find("particles = 120"), 15, "particles = 100");
@@ -323,6 +328,7 @@ TEST_CASE("a folder that cannot be resumed says why, exits 2 and is left as it w
         {"--resume no-gif --steps 30", {"animation.gif is missing"}},
         {"--resume bad-dump --steps 30", {"step_00023.csv:", "\"x."}},
         {"--resume other-scene --steps 30", {"cannot resume from", "120 particles, the scene 100"}},
+        {"--resume other-size --steps 30", {"cannot continue", "animation.gif", "another image size"}},
     };
     for (const Case& c : cases) {
         INFO(c.arguments);

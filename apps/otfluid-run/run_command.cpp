@@ -142,7 +142,26 @@ struct RunStart {
     otfluid::State state;
     otfluid::SetupReport setup;
     std::optional<ResumePoint> resume;
+    std::unique_ptr<otfluid::GifWriter> gif;   // a resumed run's animation, already holding its first frames
 };
+
+// A resumed run's animation: a writer that starts with the first frames of the earlier run's file (the
+// finished animation, or a killed run's temporary file). Throws otfluid::Error if that file does not fit.
+std::unique_ptr<otfluid::GifWriter> continue_animation(const fs::path& folder, const otfluid::SceneDef& scene,
+                                                       const ResumePoint& point) {
+    const otfluid::ImageSize size = otfluid::image_size_of(scene.box, scene.output.image_size);
+    fs::path source = *point.gif_source;
+    // The source may be a killed run's temporary file under this process's own temporary name.
+    if (source == otfluid::temporary_path_for(folder / run_entry::gif)) {
+        const fs::path moved = folder / ("." + std::string(run_entry::gif) + ".tmp-source");
+        fs::rename(source, moved);
+        source = moved;
+    }
+    return std::make_unique<otfluid::GifWriter>(
+        folder / run_entry::gif, size.width, size.height,
+        otfluid::gif_delay_centiseconds(scene.simulation.dt, scene.output.frame_every),
+        otfluid::GifContinuation{source, point.frames});
+}
 
 // One run, from a checked scene and a prepared (locked) folder to its files.
 class SceneRun {
@@ -194,7 +213,7 @@ public:
 
 private:
     // scene.toml, metrics.csv (new, or cut to the rows kept), and a resumed run's animation.
-    void open_outputs(const RunStart& start) {
+    void open_outputs(RunStart& start) {
         otfluid::write_file_atomically(folder_ / run_entry::scene, otfluid::to_toml(scene_));
         if (!start.resume || !start.resume->from_dump()) {
             metrics_.emplace(folder_ / run_entry::metrics);
@@ -202,23 +221,12 @@ private:
         }
         const ResumePoint& point = *start.resume;
         summary_.resumed_from = point.step;
+        gif_ = std::move(start.gif);
+        // The killed run's temporary files, the animation's source among them, now that it is copied.
+        remove_temporary_files(folder_, otfluid::temporary_path_for(folder_ / run_entry::gif));
         metrics_.emplace(folder_ / run_entry::metrics, point.metrics.bytes);
         for (const MetricsRow& row : point.metrics.rows) summary_.count(row);
         summary_.frame_count = scene_.output.frames ? point.frames : 0;
-        if (point.gif_source) {
-            const otfluid::ImageSize size = otfluid::image_size_of(scene_.box, scene_.output.image_size);
-            fs::path source = *point.gif_source;
-            // The source may be a killed run's temporary file under this process's own temporary name.
-            if (source == otfluid::temporary_path_for(folder_ / run_entry::gif)) {
-                const fs::path moved = folder_ / ("." + std::string(run_entry::gif) + ".tmp-source");
-                fs::rename(source, moved);
-                source = moved;
-            }
-            gif_ = std::make_unique<otfluid::GifWriter>(folder_ / run_entry::gif, size.width, size.height, gif_delay_,
-                                                        otfluid::GifContinuation{source, point.frames});
-        }
-        // The killed run's temporary files, the animation's source among them, now that it is copied.
-        remove_temporary_files(folder_, otfluid::temporary_path_for(folder_ / run_entry::gif));
     }
 
     void run(RunStart start, const InterruptHandlers& signals) {
@@ -526,6 +534,7 @@ int resume_run(const RunOptions& options, Clock::time_point started) {
                       << point.step << " of " << scene.simulation.steps << ")\n";
         start.stepper = std::move(*point.stepper);
         start.state = otfluid::state_from_dump(*point.dump, scene.fluids.size());
+        if (point.gif_source) start.gif = continue_animation(folder, scene, point);
         remove_frames_after(folder, point.frames);
     } else {
         if (!options.quiet) std::cerr << "otfluid-run: no state dump in " << folder.string() << "/: starting over\n";
