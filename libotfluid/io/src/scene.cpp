@@ -18,6 +18,21 @@
 
 namespace otfluid {
 
+std::string box_limit_violation(const Box& box) {
+    // Power diagrams square distances and integrate their squares over cells (second moments, ~ side⁴):
+    // corners beyond ±1e50 or sides below 1e-50 would overflow or underflow them. Sides below 1e-6 of the
+    // corners' magnitude would leave positions in the box too few distinct doubles.
+    const double largest = std::max({std::abs(box.min.x), std::abs(box.min.y), std::abs(box.max.x), std::abs(box.max.y)});
+    const double side = std::min(box.width(), box.height());
+    if (!(largest <= SceneLimits::max_coordinate))
+        return "its corners must lie within ±" + number_text(SceneLimits::max_coordinate);
+    if (!(side >= SceneLimits::min_side) || !(side >= SceneLimits::min_relative_side * largest))
+        return "its sides must be at least " + number_text(SceneLimits::min_side) + " long and at least " +
+               number_text(SceneLimits::min_relative_side) + " of its largest corner coordinate (" +
+               detail::format_number(largest) + ")";
+    return {};
+}
+
 double Shape::area() const {
     return kind == Kind::disk ? std::numbers::pi * radius * radius : rectangle.area();
 }
@@ -130,12 +145,17 @@ private:
         if (!std::isfinite(box.width()) || !std::isfinite(box.height()) || !std::isfinite(box.area()))
             fail("box", vec_text(box.min) + "–" + vec_text(box.max),
                  "its width, height or area (" + rounded_text(box.area()) + ") overflows a double");
+        if (const std::string why = box_limit_violation(box); !why.empty())
+            fail("box", vec_text(box.min) + "–" + vec_text(box.max), why);
     }
 
     ScenePlan check_fluids() const {
         if (scene_.fluids.empty()) fail_about("fluid", "a scene needs at least one [[fluid]]");
         ScenePlan plan;
         for (std::size_t f = 0; f < scene_.fluids.size(); ++f) plan.lattices.push_back(check_fluid(f));
+        if (scene_.particle_count() > SceneLimits::max_particles)
+            fail_about("fluid", "the fluids have " + std::to_string(scene_.particle_count()) + " particles in all: " +
+                                    too_many_particles(scene_.particle_count()));
         check_overlaps();
         const double volume = scene_.fluid_volume();
         const double box_area = scene_.box.area();
@@ -151,6 +171,14 @@ private:
         check_table(key, fluid);
         if (fluid.region.empty()) fail_about(dotted(key, "region"), "a fluid needs at least one shape");
         for (std::size_t s = 0; s < fluid.region.size(); ++s) check_shape(f, s);
+        // Cells far below the box's size cannot be resolved (nor laid out) in its coordinates.
+        const double cell = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
+        const double box_size = std::max(scene_.box.width(), scene_.box.height());
+        if (!(cell >= SceneLimits::min_relative_cell * box_size))
+            fail(dotted(key, "particles"), std::to_string(fluid.particles),
+                 "too many for the fluid's area " + format_number(fluid.area()) + ": the mean cell side " +
+                     rounded_text(cell) + " must be at least " + number_text(SceneLimits::min_relative_cell) +
+                     " of the box's size " + format_number(box_size));
         if (fluid.layout == Layout::hydrostatic) return hydrostatic_lattice(scene_, fluid, key, where_);
         const std::vector<int> counts = particles_per_shape(fluid);
         for (std::size_t s = 0; s < counts.size(); ++s)
@@ -248,7 +276,8 @@ std::vector<int> particles_per_shape(const FluidDef& fluid) {
     std::vector<double> remainder(fluid.region.size(), 0.0);
     int given = 0;
     for (std::size_t s = 0; s < fluid.region.size(); ++s) {
-        const double quota = static_cast<double>(fluid.particles) * fluid.region[s].area() / total;
+        // The area's share first: particles × area could overflow where the share cannot exceed 1.
+        const double quota = static_cast<double>(fluid.particles) * (fluid.region[s].area() / total);
         counts[s] = static_cast<int>(std::floor(quota));
         remainder[s] = quota - counts[s];
         given += counts[s];
@@ -333,28 +362,17 @@ void settle_relaxed_fluids(const SceneDef& scene, Simulation& simulation) {
 
 }  // namespace
 
-Simulation make_simulation(const SceneDef& scene) {
-    const std::string where = "scene " + scene.name;
-    const detail::ScenePlan plan = detail::validate_scene(scene, [&](std::string_view) { return where; });
-    std::mt19937_64 random(scene.simulation.seed);
-    Simulation simulation;
-    State& state = simulation.state;
-    StepperDef& stepper = simulation.stepper;
-    auto start = Clock::now();
+namespace {
+
+// The definition every step of the scene uses; the target areas follow the particle order of the layouts.
+StepperDef stepper_def_of(const SceneDef& scene) {
+    StepperDef stepper;
     stepper.densities.clear();
-    for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
-        const FluidDef& fluid = scene.fluids[f];
-        const std::vector<Vec2> positions = plan.lattices[f] ? detail::hydrostatic_layout(scene, *plan.lattices[f])
-                                                             : detail::relaxed_layout(scene, fluid, random);
-        state.positions.insert(state.positions.end(), positions.begin(), positions.end());
-        state.fluid.insert(state.fluid.end(), positions.size(), static_cast<int>(f));
-        stepper.target_areas.insert(stepper.target_areas.end(), positions.size(),
+    for (const FluidDef& fluid : scene.fluids) {
+        stepper.target_areas.insert(stepper.target_areas.end(), static_cast<std::size_t>(fluid.particles),
                                     fluid.area() / static_cast<double>(fluid.particles));
         stepper.densities.push_back(fluid.density);
     }
-    state.velocities.assign(state.positions.size(), Vec2{});
-    simulation.setup.layout_ms = milliseconds_since(start);
-
     stepper.box = scene.box;
     stepper.free_surface = scene.free_surface();
     stepper.gravity = scene.simulation.gravity;
@@ -362,6 +380,37 @@ Simulation make_simulation(const SceneDef& scene) {
     stepper.dt = scene.simulation.dt;
     stepper.restitution = scene.simulation.restitution;
     stepper.solver = scene.solver;
+    return stepper;
+}
+
+}  // namespace
+
+StepperDef make_stepper_def(const SceneDef& scene) {
+    validate_scene(scene);
+    return stepper_def_of(scene);
+}
+
+Simulation make_simulation(const SceneDef& scene) {
+    const std::string where = "scene " + scene.name;
+    const detail::ScenePlan plan = detail::validate_scene(scene, [&](std::string_view) { return where; });
+    std::mt19937_64 random(scene.simulation.seed);
+    Simulation simulation;
+    State& state = simulation.state;
+    simulation.stepper = stepper_def_of(scene);
+    auto start = Clock::now();
+    for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
+        const FluidDef& fluid = scene.fluids[f];
+        const std::vector<Vec2> positions = plan.lattices[f] ? detail::hydrostatic_layout(scene, *plan.lattices[f])
+                                                             : detail::relaxed_layout(scene, fluid, random);
+        if (positions.size() != static_cast<std::size_t>(fluid.particles))
+            throw Error("scene " + scene.name + ": the layout of fluid " + std::to_string(f) + " made " +
+                        std::to_string(positions.size()) + " positions for " + std::to_string(fluid.particles) +
+                        " particles");
+        state.positions.insert(state.positions.end(), positions.begin(), positions.end());
+        state.fluid.insert(state.fluid.end(), positions.size(), static_cast<int>(f));
+    }
+    state.velocities.assign(state.positions.size(), Vec2{});
+    simulation.setup.layout_ms = milliseconds_since(start);
 
     start = Clock::now();
     settle_relaxed_fluids(scene, simulation);
