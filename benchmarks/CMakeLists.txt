@@ -1,5 +1,6 @@
 # The benchmarks (docs/benchmarks.md; run them all with benchmarks/run_benchmarks.sh):
-#   otfluid-bench-diagram   Google Benchmark: one power diagram, CGAL against the clipper baseline
+#   otfluid-bench-diagram   Google Benchmark: one power diagram, CGAL against the clipper baseline and
+#                           against a bare CGAL insertion of the same points
 #   otfluid-bench-solvers   a plain program writing CSV: solver error against evaluations and time, the
 #                           performance goals, and warm-started solves inside a dam-break simulation
 # They share the tests' reproducible inputs (tests/support.hpp).
@@ -8,7 +9,8 @@ find_package(benchmark QUIET)
 
 if(benchmark_FOUND)
   add_executable(otfluid-bench-diagram bench_diagram.cpp)
-  target_link_libraries(otfluid-bench-diagram PRIVATE otfluid::otfluid benchmark::benchmark)
+  # CGAL directly too: the cgal_insert_only case times CGAL's own insertion, the floor of the CGAL backend.
+  target_link_libraries(otfluid-bench-diagram PRIVATE otfluid::otfluid benchmark::benchmark CGAL::CGAL)
   target_include_directories(otfluid-bench-diagram PRIVATE "${PROJECT_SOURCE_DIR}/tests")
   otfluid_set_warnings(otfluid-bench-diagram)
 else()

@@ -64,45 +64,47 @@ void clip_by_bisector(LabelledPolygon& polygon, LabelledPolygon& scratch, Vec2 s
     }
 }
 
+void clip_to_box(LabelledPolygon& polygon, LabelledPolygon& scratch, const Box& box) {
+    // One side at a time: excess(x) > 0 outside that side; Sutherland–Hodgman as in clip_by_bisector.
+    const auto clip_side = [&](auto excess) {
+        const std::size_t n = polygon.vertices.size();
+        if (n < 3) return;
+        bool any_outside = false;
+        for (const Vec2& v : polygon.vertices) any_outside = any_outside || excess(v) > 0.0;
+        if (!any_outside) return;
+        scratch.clear();
+        for (std::size_t k = 0; k < n; ++k) {
+            const std::size_t next = (k + 1) % n;
+            const Vec2 a = polygon.vertices[k];
+            const Vec2 b = polygon.vertices[next];
+            const double fa = excess(a);
+            const double fb = excess(b);
+            if (fa <= 0.0) {
+                scratch.vertices.push_back(a);
+                scratch.labels.push_back(polygon.labels[k]);
+                if (fb > 0.0) {
+                    scratch.vertices.push_back(a + (fa / (fa - fb)) * (b - a));
+                    scratch.labels.push_back(box_edge);
+                }
+            } else if (fb <= 0.0) {
+                scratch.vertices.push_back(a + (fa / (fa - fb)) * (b - a));
+                scratch.labels.push_back(polygon.labels[k]);
+            }
+        }
+        std::swap(polygon, scratch);
+        if (polygon.vertices.size() < 3) polygon.clear();
+    };
+    clip_side([&](Vec2 x) { return box.min.x - x.x; });
+    clip_side([&](Vec2 x) { return x.x - box.max.x; });
+    clip_side([&](Vec2 x) { return box.min.y - x.y; });
+    clip_side([&](Vec2 x) { return x.y - box.max.y; });
+}
+
 CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight, std::optional<double> air_weight,
                        bool keep_boundary) {
     CellResult result;
-    Cell& cell = result.cell;
-    cell.centroid = site;
-    if (polygon.empty()) return result;
-    const std::size_t n = polygon.vertices.size();
-
-    auto add_shared = [&](int label, double length) {
-        if (label >= 0) result.shared.emplace_back(label, length);
-    };
-
-    if (!air_weight) {
-        const Moments m = polygon_moments(polygon.vertices, site);
-        if (!(m.area > 0.0)) return result;
-        cell.area = m.area;
-        cell.first_moment = m.first_moment;
-        cell.second_moment = m.second_moment;
-        for (std::size_t k = 0; k < n; ++k) {
-            add_shared(polygon.labels[k], norm(polygon.vertices[(k + 1) % n] - polygon.vertices[k]));
-            if (keep_boundary) cell.boundary.push_back({polygon.vertices[k], polygon.labels[k]});
-        }
-    } else {
-        const double radius = std::sqrt(std::max(weight - *air_weight, 0.0));
-        thread_local DiskIntersection clipped;
-        detail::intersect_polygon_disk(polygon.vertices, site, radius, clipped);
-        if (!(clipped.moments.area > 0.0)) return result;
-        cell.area = clipped.moments.area;
-        cell.first_moment = clipped.moments.first_moment;
-        cell.second_moment = clipped.moments.second_moment;
-        cell.arc_length = clipped.arc_length;
-        for (std::size_t k = 0; k < n; ++k)
-            if (clipped.edge_length[k] > 0.0) add_shared(polygon.labels[k], clipped.edge_length[k]);
-        if (keep_boundary)
-            for (const BoundaryPiece& piece : clipped.boundary)
-                cell.boundary.push_back(
-                    {piece.start, piece.edge == arc_piece ? arc_edge : polygon.labels[static_cast<std::size_t>(piece.edge)]});
-    }
-    cell.centroid = cell.first_moment / cell.area;
+    finish_cell(polygon, site, weight, air_weight, keep_boundary, result.cell,
+                [&](int label, double length) { result.shared.emplace_back(label, length); });
     // A convex cell meets each neighbour along one edge, but clipping can split a bisector edge at a
     // vertex of zero length; merge by neighbour so each pair appears once.
     std::sort(result.shared.begin(), result.shared.end());

@@ -1,8 +1,10 @@
 // Internal to the power-diagram backends: a convex cell polygon whose edges remember what made them
-// (a neighbour's power bisector or the box), Sutherland–Hodgman clipping by one power bisector, and
-// the shared finishing step (disk clipping, moments, shared edges) that makes both backends agree.
+// (a neighbour's power bisector or the box), Sutherland–Hodgman clipping by one power bisector or by the
+// box, and the shared finishing step (disk clipping, moments, shared edges) that makes both backends agree.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 #include <span>
 #include <utility>
@@ -23,6 +25,10 @@ struct LabelledPolygon {
     std::vector<int> labels;
 
     bool empty() const { return vertices.size() < 3; }
+    void clear() {
+        vertices.clear();
+        labels.clear();
+    }
 };
 
 // Makes `polygon` the box again, reusing its memory (this runs once per cell per diagram).
@@ -34,14 +40,64 @@ void reset_to_box(LabelledPolygon& polygon, const Box& box);
 void clip_by_bisector(LabelledPolygon& polygon, LabelledPolygon& scratch, Vec2 site_i, double weight_i, Vec2 site_j,
                       double weight_j, int j);
 
-// Everything one site contributes to the diagram.
+// Keeps the part of `polygon` inside the box; the new edges are labelled box_edge.
+void clip_to_box(LabelledPolygon& polygon, LabelledPolygon& scratch, const Box& box);
+
+// Turns a clipped polygon into `cell`: clipped by the disk of radius sqrt(max(w_i − air_weight, 0)) when
+// there is air, then moments about the site, arc length and, with keep_boundary, the boundary (its memory
+// reused). Without keep_boundary the boundary is not touched: `cell` must have none. The cell is only
+// written, never read: the cells of a diagram are written far apart in memory, and a read would wait for
+// each of them (a profile showed it).
+// Each straight piece of the boundary along a neighbour's bisector is reported as shared(neighbour,
+// length), pieces of one neighbour possibly more than once (clipping can split an edge at a vertex of zero
+// length); with air only pieces of positive length inside the disk.
+template <class SharedEdgeSink>
+void finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight, std::optional<double> air_weight,
+                 bool keep_boundary, Cell& cell, SharedEdgeSink&& shared) {
+    cell.area = 0.0;
+    cell.first_moment = {};
+    cell.second_moment = 0.0;
+    cell.arc_length = 0.0;
+    cell.centroid = site;
+    if (keep_boundary) cell.boundary.clear();
+    if (polygon.empty()) return;
+    const std::size_t n = polygon.vertices.size();
+    if (!air_weight) {
+        const Moments m = polygon_moments(polygon.vertices, site);
+        if (!(m.area > 0.0)) return;
+        cell.area = m.area;
+        cell.first_moment = m.first_moment;
+        cell.second_moment = m.second_moment;
+        for (std::size_t k = 0; k < n; ++k) {
+            if (polygon.labels[k] >= 0) shared(polygon.labels[k], norm(polygon.vertices[(k + 1) % n] - polygon.vertices[k]));
+            if (keep_boundary) cell.boundary.push_back({polygon.vertices[k], polygon.labels[k]});
+        }
+    } else {
+        const double radius = std::sqrt(std::max(weight - *air_weight, 0.0));
+        thread_local DiskIntersection clipped;
+        intersect_polygon_disk(polygon.vertices, site, radius, clipped);
+        if (!(clipped.moments.area > 0.0)) return;
+        cell.area = clipped.moments.area;
+        cell.first_moment = clipped.moments.first_moment;
+        cell.second_moment = clipped.moments.second_moment;
+        cell.arc_length = clipped.arc_length;
+        for (std::size_t k = 0; k < n; ++k)
+            if (clipped.edge_length[k] > 0.0 && polygon.labels[k] >= 0) shared(polygon.labels[k], clipped.edge_length[k]);
+        if (keep_boundary)
+            for (const BoundaryPiece& piece : clipped.boundary)
+                cell.boundary.push_back(
+                    {piece.start, piece.edge == arc_piece ? arc_edge : polygon.labels[static_cast<std::size_t>(piece.edge)]});
+    }
+    cell.centroid = cell.first_moment / cell.area;
+}
+
+// Everything one site contributes to the diagram (the clipper backend).
 struct CellResult {
     Cell cell;
     std::vector<std::pair<int, double>> shared;  // (neighbour, shared edge length), neighbour ascending
 };
 
-// Turns a clipped polygon into the cell: clipped by the disk of radius sqrt(max(w_i − air_weight, 0))
-// when there is air, then moments about the site, arc length, boundary and shared-edge lengths.
+// finish_cell into a CellResult, the pieces of each neighbour merged into one shared edge.
 CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight, std::optional<double> air_weight,
                        bool keep_boundary);
 

@@ -25,6 +25,7 @@ struct NewtonWorkspace {
     Vector rhs;
     Vector step;
     std::vector<double> trial;
+    PowerDiagram candidate;        // the line search's trial diagram; its memory is reused from trial to trial
     NewtonLinearSolver linear_solver_kind = NewtonLinearSolver::cholesky;
     std::unique_ptr<LinearSolver> linear_solver;
 
@@ -174,7 +175,7 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
         for (int attempt = 0; attempt < 3 && has_empty_cell(start.diagram) && result.evaluations < solver.max_evaluations;
              ++attempt) {
             raise_empty_cells(problem, start.diagram, weights);
-            start.diagram = problem.diagram(weights, result.profile);
+            problem.diagram(weights, start.diagram, result.profile);
             ++result.evaluations;
         }
         std::vector<std::vector<double>> fallbacks{cold_start_weights(problem.targets, free_surface)};
@@ -182,7 +183,7 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
         for (auto& candidate : fallbacks) {
             if (!has_empty_cell(start.diagram) || result.evaluations >= solver.max_evaluations) break;
             weights = std::move(candidate);
-            start.diagram = problem.diagram(weights, result.profile);
+            problem.diagram(weights, start.diagram, result.profile);
             ++result.evaluations;
         }
     }
@@ -252,12 +253,13 @@ Damping damped_step(const OtProblem& problem, double area_floor, NewtonWorkspace
             break;
         }
         for (std::size_t i = 0; i < n; ++i) trial[i] = weights[i] + trial_alpha * workspace.step[static_cast<Eigen::Index>(i)];
-        PowerDiagram candidate = problem.diagram(trial, result.profile);
+        PowerDiagram& candidate = workspace.candidate;
+        problem.diagram(trial, candidate, result.profile);
         ++result.evaluations;
         if (problem.smallest_area(candidate) >= area_floor &&
             relative_l2_error(problem, candidate) <= (1.0 - 0.5 * trial_alpha) * current_l2) {
             weights.swap(trial);
-            diagram = std::move(candidate);
+            std::swap(diagram, candidate);
             error = problem.error(diagram);
             alpha = trial_alpha;
             outcome = Damping::accepted;
@@ -274,6 +276,8 @@ Damping damped_step(const OtProblem& problem, double area_floor, NewtonWorkspace
 OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, NewtonWorkspace& workspace) {
     const SolverDef& solver = problem.solver();
     OtResult result;
+    // Cells of another solve's diagram may carry boundaries this one does not keep (OtProblem::diagram).
+    workspace.candidate.cells.clear();
     Start start = start_without_empty_cells(problem, weights, result);
     PowerDiagram diagram = std::move(start.diagram);
     double error = problem.error(diagram);

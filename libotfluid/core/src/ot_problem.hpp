@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "otfluid/ot_solver.hpp"
+#include "power_diagram_builder.hpp"
 
 namespace otfluid::detail {
 
@@ -18,11 +19,18 @@ struct OtProblem {
     double mean_target = 0.0;       // the natural unit of weights (length²) and areas
     double min_target = 0.0;
     const OtDef* def = nullptr;
+    // Set by OtSolver: builds every diagram of the solve, the sites sorted once (power_diagram_builder.hpp).
+    // Null: each diagram is built from scratch, as compute_power_diagram does; the results are the same.
+    PowerDiagramBuilder* builder = nullptr;
 
     std::size_t size() const { return targets.size(); }
     const SolverDef& solver() const { return def->solver; }
-    // The diagram at `weights` (air weight 0 with a free surface); its time is added to profile.diagram_ms.
+    // How the solve's diagrams are built: the box, air weight 0 with a free surface, the backend.
+    DiagramDef diagram_def() const;
+    // The diagram at `weights`; its time is added to profile.diagram_ms. The second form reuses the memory
+    // of `out`, which must be empty or a diagram of this solve.
     PowerDiagram diagram(std::span<const double> weights, OtProfile& profile) const;
+    void diagram(std::span<const double> weights, PowerDiagram& out, OtProfile& profile) const;
     double error(const PowerDiagram& diagram) const;     // max relative area error, air included
     // g(w) = Σ_i [ ∫_{C_i} |x − y_i|² dx − w_i |C_i| + λ_i w_i ], air weight 0 (docs/math.md, (T1)/(T2))
     double dual(const PowerDiagram& diagram, std::span<const double> weights) const;

@@ -14,16 +14,26 @@ namespace otfluid {
 
 namespace detail {
 
-PowerDiagram OtProblem::diagram(std::span<const double> weights, OtProfile& profile) const {
-    const Stopwatch watch;
+DiagramDef OtProblem::diagram_def() const {
     DiagramDef d;
     d.box = def->box;
     d.backend = def->solver.backend;
     d.keep_boundaries = def->keep_boundaries;
     if (def->free_surface) d.air_weight = 0.0;
-    PowerDiagram diagram = compute_power_diagram(sites, weights, d);
+    return d;
+}
+
+PowerDiagram OtProblem::diagram(std::span<const double> weights, OtProfile& profile) const {
+    PowerDiagram out;
+    diagram(weights, out, profile);
+    return out;
+}
+
+void OtProblem::diagram(std::span<const double> weights, PowerDiagram& out, OtProfile& profile) const {
+    const Stopwatch watch;
+    if (builder) builder->build(weights, out);
+    else out = compute_power_diagram(sites, weights, diagram_def());
     profile.diagram_ms += watch.milliseconds();
-    return diagram;
 }
 
 double OtProblem::error(const PowerDiagram& diagram) const {
@@ -114,6 +124,7 @@ void apply_gauge(std::vector<double>& weights, bool free_surface) {
 
 struct OtSolver::Workspace {
     detail::NewtonWorkspacePtr newton = detail::make_newton_workspace();
+    detail::PowerDiagramBuilder diagrams;
 };
 
 OtSolver::OtSolver() : workspace_(std::make_unique<Workspace>()) {}
@@ -124,7 +135,9 @@ OtSolver& OtSolver::operator=(OtSolver&&) noexcept = default;
 OtResult OtSolver::solve(std::span<const Vec2> sites, std::span<const double> target_areas, const OtDef& def,
                          std::span<const double> initial_weights) {
     const detail::Stopwatch watch;
-    const detail::OtProblem problem = detail::make_problem(sites, target_areas, def, initial_weights);
+    detail::OtProblem problem = detail::make_problem(sites, target_areas, def, initial_weights);
+    workspace_->diagrams.reset(sites, problem.diagram_def());
+    problem.builder = &workspace_->diagrams;
     std::vector<double> weights = initial_weights.empty() ? cold_start_weights(problem.targets, def.free_surface)
                                                           : std::vector<double>(initial_weights.begin(), initial_weights.end());
     OtResult result = def.solver.method == OtMethod::newton
