@@ -34,4 +34,6 @@ write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/otfluidConfigVersi
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/otfluidConfig.cmake" "${CMAKE_CURRENT_BINARY_DIR}/otfluidConfigVersion.cmake"
               "${PROJECT_SOURCE_DIR}/cmake/otfluidCoreDependencies.cmake"
               "${PROJECT_SOURCE_DIR}/cmake/otfluidIoDependencies.cmake"
+              "${PROJECT_SOURCE_DIR}/cmake/FindCHOLMOD.cmake"
+              "${PROJECT_SOURCE_DIR}/cmake/FindHYPRE.cmake"
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/otfluid)

@@ -1,5 +1,5 @@
 # otfluid::core: geometry, power diagrams (CGAL and the clipper baseline), the OT solvers (damped Newton on
-# Eigen, L-BFGS on NLopt) and the header-only stepper.
+# Eigen, CHOLMOD or Hypre, L-BFGS on NLopt) and the header-only stepper.
 file(GLOB OTFLUID_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
 add_library(otfluid_core STATIC ${OTFLUID_CORE_SOURCES})
 add_library(otfluid::core ALIAS otfluid_core)
@@ -11,7 +11,8 @@ target_include_directories(otfluid_core
     "$<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>"
     "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>"
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
-target_link_libraries(otfluid_core PRIVATE CGAL::CGAL Eigen3::Eigen ${OTFLUID_NLOPT_TARGET} Threads::Threads)
+target_link_libraries(otfluid_core PRIVATE CGAL::CGAL Eigen3::Eigen ${OTFLUID_NLOPT_TARGET} Threads::Threads
+                                           CHOLMOD::CHOLMOD HYPRE::HYPRE)
 set(OTFLUID_HAS_OPENMP 0)
 if(OTFLUID_USE_OPENMP AND OpenMP_CXX_FOUND)
   target_link_libraries(otfluid_core PRIVATE OpenMP::OpenMP_CXX)

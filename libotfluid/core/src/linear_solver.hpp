@@ -6,6 +6,7 @@
 
 #include <Eigen/SparseCore>
 #include <memory>
+#include <span>
 
 #include "otfluid/ot_solver.hpp"
 
@@ -18,14 +19,25 @@ class LinearSolver {
 public:
     virtual ~LinearSolver() = default;
     // Factorises J (or sets up its preconditioner); false when it cannot, e.g. J is not positive definite
-    // or not finite. Its time goes to profile.factorisation_ms.
+    // or not finite. Its time goes to profile.factorisation_ms. J is stored with both triangles, columns
+    // sorted; an implementation may keep what depends only on its sparsity pattern while that stays the
+    // same, with results bitwise the same as from scratch.
     virtual bool factorise(const SparseMatrix& jacobian, OtProfile& profile) = 0;
     // Solves J x = b with the J of the last factorise(); an iterative method may stop at a relative
     // residual of `forcing`, a direct one ignores it. False when the solve failed or x is not finite. Its
     // time goes to profile.linear_solve_ms.
     virtual bool solve(const Vector& rhs, double forcing, Vector& x, OtProfile& profile) = 0;
+    // Where the unknowns are (unknown i at site i), for a solver that orders them by geometry; kept by
+    // reference until the next call. Without it (or with the wrong count) such a solver orders by the graph.
+    virtual void set_geometry(std::span<const Vec2>) {}
 };
 
 std::unique_ptr<LinearSolver> make_linear_solver(NewtonLinearSolver kind);
+
+// CHOLMOD with a chosen fill-reducing ordering, for the benchmarks; NewtonLinearSolver::cholmod is
+// nested_dissection (nested_dissection.hpp), which falls back to AMD without geometry. METIS through
+// CHOLMOD.
+enum class FillOrdering { nested_dissection, amd, metis };
+std::unique_ptr<LinearSolver> make_cholmod_solver(FillOrdering ordering);
 
 }  // namespace otfluid::detail

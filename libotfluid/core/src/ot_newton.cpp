@@ -1,9 +1,11 @@
 // Damped Newton for the OT dual (Kitagawa, Mérigot & Thibert 2019; docs/math.md, "Damped Newton").
 // A solve reads as its phases:
 //   start_without_empty_cells   the starting diagram, empty cells repaired (N7)
+//   fit_fluid_volume            a cold start with air: all weights shifted to hold the fluid volume (N8)
 //   assemble_system             J δ = λ − |C| with the area Jacobian (N1)-(N2), pinned per group (N4)-(N5)
 //   solve_system                the linear solve (NewtonLinearSolver)
-//   damped_step                 halve α until the areas stay above a floor and the ℓ2 error falls (N6)
+//   damped_step                 halve α until the areas stay above a floor and the dual rises enough (N9)-(N10)
+//                               (NewtonLineSearch::armijo) or the ℓ2 error falls (N6) (NewtonLineSearch::kmt)
 // and stops on the max relative area error.
 #include <Eigen/SparseCore>
 #include <algorithm>
@@ -198,6 +200,32 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
     return start;
 }
 
+// (N8) The cold start with air, w_i = λ_i / π, leaves the disks mostly apart: they hold the fluid volume
+// only once the weights are a few times larger (3-4.5 times at N = 10⁴-10⁵ on a disk of fluid). Shifting
+// every weight by s leaves the power diagram unchanged (only the disks grow), so no cell shrinks and none
+// can empty; the fluid area F(s) grows with slope F'(s) = Σ_i L_i^arc / (2 r_i) and is concave, so Newton's
+// iteration from s = 0 rises monotonically towards F(s) = Σλ. Each step costs a diagram; it stops within
+// 1% of the volume (the finer fits measured cost more diagrams than they saved: docs/benchmarks.md).
+constexpr double volume_fit_tolerance = 1e-2;
+
+void fit_fluid_volume(const OtProblem& problem, std::vector<double>& weights, PowerDiagram& diagram, OtResult& result) {
+    const double volume = problem.box_area() - problem.air_target;
+    const std::vector<double> base = weights;
+    double shift = 0.0;
+    for (int step = 0; step < 8 && result.evaluations < problem.solver().max_evaluations; ++step) {
+        const double fluid = diagram.fluid_area();
+        if (!(volume - fluid > volume_fit_tolerance * volume)) break;
+        double slope = 0.0;
+        for (std::size_t i = 0; i < weights.size(); ++i)
+            if (diagram.cells[i].arc_length > 0.0 && weights[i] > 0.0) slope += diagram.cells[i].arc_length / (2.0 * std::sqrt(weights[i]));
+        if (!(slope > 0.0)) break;
+        shift += (volume - fluid) / slope;
+        for (std::size_t i = 0; i < weights.size(); ++i) weights[i] = base[i] + shift;
+        problem.diagram(weights, diagram, result.profile);
+        ++result.evaluations;
+    }
+}
+
 // J δ = λ − |C|  (N3) at `weights`, with one weight per air-free group pinned (N4) and each pinned
 // group's mean residual projected out (N5), into workspace.jacobian and workspace.rhs.
 void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std::span<const double> weights,
@@ -226,23 +254,52 @@ void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std:
 // Solves the assembled system into workspace.step; false if the matrix could not be factorised or the
 // solve failed (the Jacobian is SPD after pinning, so this means non-finite or degenerate input). An
 // iterative solver may stop at a relative residual of min(1e-4, error) (linear_solver.cpp).
-bool solve_system(NewtonLinearSolver kind, double error, NewtonWorkspace& workspace, OtProfile& profile) {
-    LinearSolver& solver = workspace.solver_for(kind);
+bool solve_system(const OtProblem& problem, double error, NewtonWorkspace& workspace, OtProfile& profile) {
+    LinearSolver& solver = workspace.solver_for(problem.solver().linear_solver);
+    solver.set_geometry(problem.sites);
     return solver.factorise(workspace.jacobian, profile) &&
            solver.solve(workspace.rhs, std::min(1e-4, error), workspace.step, profile);
 }
 
 enum class Damping { accepted, out_of_evaluations, no_acceptable_step };
 
-// Damping (KMT, (N6)): halve α until the smallest area stays above `area_floor` and the relative ℓ2 error
-// decreases by (1 − α/2). The search starts at twice the last accepted α rather than at 1: far from the
-// solution it saves the halvings that every step would repeat, near it α is back to 1 after a few steps.
+// The dual's directional derivative along the step, Σ_i (λ_i − |C_i|) δ_i (T3).
+double directional_derivative(const OtProblem& problem, const PowerDiagram& diagram, const Vector& step) {
+    double slope = 0.0;
+    for (std::size_t i = 0; i < problem.size(); ++i)
+        slope += (problem.targets[i] - diagram.cells[i].area) * step[static_cast<Eigen::Index>(i)];
+    return slope;
+}
+
+// Armijo's condition on the concave dual (N9): g(w + αδ) ≥ g(w) + c α gᵀδ, c = 1e-4. Once the promised rise
+// is below 1e-8 of g itself, rounding in g's sum would decide it; the same condition is then tested on the
+// slope at the trial point, which has no cancellation (N10, Hager & Zhang's approximate Armijo condition):
+// ∇g(w + αδ)ᵀδ ≥ −(1 − 2c) ∇g(w)ᵀδ.
+bool sufficient_increase(const OtProblem& problem, const PowerDiagram& candidate, std::span<const double> trial,
+                         double current_dual, double slope, double alpha, const Vector& step) {
+    constexpr double c = 1e-4;
+    if (alpha * slope > 1e-8 * std::abs(current_dual))
+        return problem.dual(candidate, trial) - current_dual >= c * alpha * slope;
+    return directional_derivative(problem, candidate, step) >= -(1.0 - 2.0 * c) * slope;
+}
+
+
+
+// Damping: halve α until the smallest area stays above `area_floor` (ε0 of (N6)) and the step makes
+// progress: Armijo's condition on the dual (N9)-(N10), or KMT's decrease of the relative ℓ2 error by
+// (1 − α/2) (N6). Either way every accepted step keeps every cell above ε0 > 0: none is ever empty. The
+// search starts at twice the last accepted α rather than at 1: far from the solution it saves the halvings
+// that every step would repeat, near it α is back to 1 after a few steps.
 // On acceptance `weights`, `diagram`, `error` and `alpha` describe the new iterate.
 Damping damped_step(const OtProblem& problem, double area_floor, NewtonWorkspace& workspace, std::vector<double>& weights,
                     PowerDiagram& diagram, double& error, double& alpha, OtResult& result) {
     const Stopwatch watch;
     const std::size_t n = problem.size();
     const double current_l2 = relative_l2_error(problem, diagram);
+    const bool armijo = problem.solver().line_search == NewtonLineSearch::armijo;
+    const double current_dual = problem.dual(diagram, weights);
+    // δ solves J δ = λ − |C| with J positive definite: the slope is positive up to rounding (N9).
+    const double slope = std::max(0.0, directional_derivative(problem, diagram, workspace.step));
     std::vector<double>& trial = workspace.trial;
     trial.resize(n);
     Damping outcome = Damping::no_acceptable_step;
@@ -256,8 +313,10 @@ Damping damped_step(const OtProblem& problem, double area_floor, NewtonWorkspace
         PowerDiagram& candidate = workspace.candidate;
         problem.diagram(trial, candidate, result.profile);
         ++result.evaluations;
-        if (problem.smallest_area(candidate) >= area_floor &&
-            relative_l2_error(problem, candidate) <= (1.0 - 0.5 * trial_alpha) * current_l2) {
+        const bool progress =
+            armijo ? sufficient_increase(problem, candidate, trial, current_dual, slope, trial_alpha, workspace.step)
+                   : relative_l2_error(problem, candidate) <= (1.0 - 0.5 * trial_alpha) * current_l2;
+        if (problem.smallest_area(candidate) >= area_floor && progress) {
             weights.swap(trial);
             std::swap(diagram, candidate);
             error = problem.error(diagram);
@@ -290,6 +349,10 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, New
         return std::move(result);
     };
     if (!start.ok) return finish(OtStatus::failed, result.reason);
+    if (problem.cold_start && problem.def->free_surface) {
+        fit_fluid_volume(problem, weights, diagram, result);
+        error = problem.error(diagram);
+    }
 
     result.error_history.push_back(error);
     // ε0 of (N6): no accepted step may shrink a cell (or the air) below this.
@@ -300,7 +363,7 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, New
         Stopwatch watch;
         assemble_system(problem, diagram, weights, workspace);
         result.profile.jacobian_ms += watch.milliseconds();
-        if (!solve_system(solver.linear_solver, error, workspace, result.profile))
+        if (!solve_system(problem, error, workspace, result.profile))
             return finish(OtStatus::singular, "the area Jacobian could not be factorised or solved");
         const Damping damping = damped_step(problem, area_floor, workspace, weights, diagram, error, alpha, result);
         if (damping == Damping::out_of_evaluations) break;

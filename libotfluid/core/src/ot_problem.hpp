@@ -19,11 +19,13 @@ struct OtProblem {
     double mean_target = 0.0;       // the natural unit of weights (length²) and areas
     double min_target = 0.0;
     const OtDef* def = nullptr;
+    bool cold_start = false;        // the weights start at cold_start_weights(), not at the caller's
     // Set by OtSolver: builds every diagram of the solve, the sites sorted once (power_diagram_builder.hpp).
     // Null: each diagram is built from scratch, as compute_power_diagram does; the results are the same.
     PowerDiagramBuilder* builder = nullptr;
 
     std::size_t size() const { return targets.size(); }
+    double box_area() const { return def->box.area(); }
     const SolverDef& solver() const { return def->solver; }
     // How the solve's diagrams are built: the box, air weight 0 with a free surface, the backend.
     DiagramDef diagram_def() const;

@@ -138,6 +138,7 @@ OtResult OtSolver::solve(std::span<const Vec2> sites, std::span<const double> ta
     detail::OtProblem problem = detail::make_problem(sites, target_areas, def, initial_weights);
     workspace_->diagrams.reset(sites, problem.diagram_def());
     problem.builder = &workspace_->diagrams;
+    problem.cold_start = initial_weights.empty();
     std::vector<double> weights = initial_weights.empty() ? cold_start_weights(problem.targets, def.free_surface)
                                                           : std::vector<double>(initial_weights.begin(), initial_weights.end());
     OtResult result = def.solver.method == OtMethod::newton

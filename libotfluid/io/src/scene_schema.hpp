@@ -130,6 +130,7 @@ void visit_fields(Def& d, Visitor&& v) {
     v("tolerance", d.tolerance, Positive{});
     v("max_evaluations", d.max_evaluations, AtLeast{1});
     v("linear_solver", d.linear_solver, NoLimit{});
+    v("line_search", d.line_search, NoLimit{});
     v("lbfgs_memory", d.lbfgs_memory, AtLeast{1});
 }
 

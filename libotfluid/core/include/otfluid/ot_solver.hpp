@@ -42,11 +42,25 @@ constexpr std::string_view kind_of(OtStatus) { return "OT status"; }
 enum class NewtonLinearSolver {
     cholesky,             // Eigen's SimplicialLDLT (AMD ordering): exact
     conjugate_gradient,   // Eigen's ConjugateGradient + IncompleteCholesky, residual ≤ min(1e-4, error)
+    cholmod,              // CHOLMOD's supernodal Cholesky (nested dissection, OpenBLAS on one thread): exact
+    boomeramg,            // Hypre's conjugate gradients with one BoomerAMG V-cycle as preconditioner
 };
-inline constexpr std::array<EnumName<NewtonLinearSolver>, 2> newton_linear_solver_names{
-    {{NewtonLinearSolver::cholesky, "cholesky"}, {NewtonLinearSolver::conjugate_gradient, "conjugate_gradient"}}};
+inline constexpr std::array<EnumName<NewtonLinearSolver>, 4> newton_linear_solver_names{
+    {{NewtonLinearSolver::cholesky, "cholesky"},
+     {NewtonLinearSolver::conjugate_gradient, "conjugate_gradient"},
+     {NewtonLinearSolver::cholmod, "cholmod"},
+     {NewtonLinearSolver::boomeramg, "boomeramg"}}};
 constexpr std::span<const EnumName<NewtonLinearSolver>> names_of(NewtonLinearSolver) { return newton_linear_solver_names; }
 constexpr std::string_view kind_of(NewtonLinearSolver) { return "Newton linear solver"; }
+
+// How a Newton step is damped (docs/math.md, (N6) and (N8)-(N10); docs/benchmarks.md): halving α until every
+// cell keeps an area above ε0 and, for `armijo`, the dual rises by a fraction of what its slope promises,
+// or, for `kmt` (Kitagawa, Mérigot & Thibert's test), the relative ℓ2 area error falls by (1 − α/2).
+enum class NewtonLineSearch { armijo, kmt };
+inline constexpr std::array<EnumName<NewtonLineSearch>, 2> newton_line_search_names{
+    {{NewtonLineSearch::armijo, "armijo"}, {NewtonLineSearch::kmt, "kmt"}}};
+constexpr std::span<const EnumName<NewtonLineSearch>> names_of(NewtonLineSearch) { return newton_line_search_names; }
+constexpr std::string_view kind_of(NewtonLineSearch) { return "Newton line search"; }
 
 // How to solve: the `[solver]` table of a scene (docs/scenes.md), the same fields under the same names.
 struct SolverDef {
@@ -54,7 +68,8 @@ struct SolverDef {
     DiagramBackend backend = DiagramBackend::cgal;
     double tolerance = 1e-6;              // on max_i |area_i − λ_i| / λ_i, fluid cells and the air
     int max_evaluations = 500;            // diagrams built, rejected line-search trials included
-    NewtonLinearSolver linear_solver = NewtonLinearSolver::cholesky;
+    NewtonLinearSolver linear_solver = NewtonLinearSolver::cholmod;
+    NewtonLineSearch line_search = NewtonLineSearch::armijo;
     int lbfgs_memory = 10;                // L-BFGS: number of stored correction pairs
 
     friend bool operator==(const SolverDef&, const SolverDef&) = default;
