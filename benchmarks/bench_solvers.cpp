@@ -2,7 +2,7 @@
 // warm-started solves inside a simulation. Writes CSV (docs/benchmarks.md explains every column).
 //
 //   otfluid-bench-solvers convergence --method newton --n 10000 --start cold --out conv.csv --history hist.csv
-//   otfluid-bench-solvers goal --n 100000 --tolerance 1e-6 --tolerance 1e-8 --out goals.csv
+//   otfluid-bench-solvers goal --n 100000 --problem blob --tolerance 1e-6 --out goals.csv
 //   otfluid-bench-solvers simulation --particles 10000 --steps 100 --tolerance 1e-8 --out steps.csv
 //
 // Timing. OtResult's profile gives the phases of a whole solve, not each evaluation. `convergence` therefore
@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "otfluid/error.hpp"
+#include "otfluid/format.hpp"
 #include "otfluid/ot_solver.hpp"
 #include "otfluid/scene.hpp"
 #include "otfluid/stepper.hpp"
@@ -318,47 +319,81 @@ int run_convergence(const ConvergenceOptions& o) {
 }
 
 // ---------------------------------------------------------------------------------------------------
-// goal: Newton cold start on uniform random sites without air, one solve per tolerance, in this process
+// goal: Newton cold starts on the two problems of docs/benchmarks.md, each solve in this process
+//   uniform: uniform random sites in the unit box, no air (the sites of `convergence --start cold`)
+//   blob:    sites uniform in a disk of area 0.5 centred in the box, free surface, fluid volume 0.5
+// --start balls passes the cold start λ_i/π as initial weights, so that Newton starts there as it did
+// before the fluid-volume fit (N8) that a cold start with air now begins with.
 
 struct GoalOptions {
     std::size_t n = 10000;
+    std::string problem = "uniform";
+    std::string start = "cold";
     std::vector<double> tolerances{1e-6};
-    std::string linear_solver = "cholesky";
+    std::string linear_solver = std::string(to_string(SolverDef{}.linear_solver));
+    std::string line_search = std::string(to_string(SolverDef{}.line_search));
     int max_evaluations = 500;
+    int repeat = 1;
     std::string out = "-";
     std::string split;          // CSV: where the solve's time went (OtResult::profile), per phase
+    std::string write_sites;    // CSV x,y of the problem's sites (shortest round-trip numbers), then exit
 };
+
+Problem make_goal_problem(const GoalOptions& o) {
+    if (o.problem == "uniform") return make_problem("cold", o.n);
+    if (o.problem != "blob") throw Error("--problem " + o.problem + ": uniform or blob");
+    Problem p;
+    p.sites = test::disk_sites(o.n, 1000 + o.n);
+    p.free_surface = true;
+    p.targets = uniform_targets(o.n, 0.5);
+    return p;
+}
 
 // Where the solve's time went, from the library's own profile (OtProfile): no re-implementation of the
 // solver's linear algebra here.
 void write_split(const GoalOptions& o, const Problem& p, const OtResult& r) {
     const OtProfile& f = r.profile;
-    CsvOut out(o.split, "n,linear_solver,evaluations,newton_steps,rejected_steps,total_ms,start_ms,jacobian_ms,"
-                        "factorisation_ms,linear_solve_ms,line_search_ms,diagram_ms,ms_per_diagram,threads");
-    out.row({std::to_string(p.sites.size()), o.linear_solver, std::to_string(r.evaluations), std::to_string(r.newton_steps),
-             std::to_string(f.rejected_steps), number(f.total_ms), number(f.start_ms), number(f.jacobian_ms),
-             number(f.factorisation_ms), number(f.linear_solve_ms), number(f.line_search_ms), number(f.diagram_ms),
-             number(f.diagram_ms / std::max(1, r.evaluations)), std::to_string(thread_count())});
+    CsvOut out(o.split, "n,problem,linear_solver,line_search,start,evaluations,newton_steps,rejected_steps,total_ms,start_ms,"
+                        "jacobian_ms,factorisation_ms,linear_solve_ms,line_search_ms,diagram_ms,ms_per_diagram,threads");
+    out.row({std::to_string(p.sites.size()), o.problem, o.linear_solver, o.line_search, o.start, std::to_string(r.evaluations),
+             std::to_string(r.newton_steps), std::to_string(f.rejected_steps), number(f.total_ms), number(f.start_ms),
+             number(f.jacobian_ms), number(f.factorisation_ms), number(f.linear_solve_ms), number(f.line_search_ms),
+             number(f.diagram_ms), number(f.diagram_ms / std::max(1, r.evaluations)), std::to_string(thread_count())});
     std::cerr << "split N=" << p.sites.size() << ": diagrams " << number(f.diagram_ms) << " ms, jacobian "
               << number(f.jacobian_ms) << " ms, factorisation " << number(f.factorisation_ms) << " ms, solves "
               << number(f.linear_solve_ms) << " ms of " << number(f.total_ms) << " ms\n";
 }
 
 int run_goal(const GoalOptions& o) {
-    const Problem p = make_problem("cold", o.n);
-    CsvOut out(o.out, "n,linear_solver,tolerance,status,reason,evaluations,iterations,seconds,final_error,"
-                      "peak_rss_mib,threads");
+    const Problem p = make_goal_problem(o);
+    if (!o.write_sites.empty()) {
+        std::ofstream file(o.write_sites);
+        file << "x,y\n";
+        for (const Vec2& s : p.sites) file << format_double(s.x) << "," << format_double(s.y) << "\n";
+        if (!file) throw Error("cannot write " + o.write_sites);
+        return 0;
+    }
+    if (o.start != "cold" && o.start != "balls") throw Error("--start " + o.start + ": cold or balls");
+    const std::vector<double> balls = o.start == "balls" ? cold_start_weights(p.targets, p.free_surface) : std::vector<double>{};
+    CsvOut out(o.out, "n,problem,linear_solver,line_search,start,tolerance,repeat,status,reason,evaluations,newton_steps,"
+                      "rejected_steps,seconds,diagram_seconds,factorisation_seconds,final_error,peak_rss_mib,threads");
     for (const double tolerance : o.tolerances) {
-        OtDef def = make_def(OtMethod::newton, false, tolerance, o.max_evaluations);
-        def.solver.linear_solver = parse_name<NewtonLinearSolver>(o.linear_solver);
-        const OtResult r = solve_ot(p.sites, p.targets, def);
-        std::cerr << "goal N=" << o.n << " " << o.linear_solver << " tol " << number(tolerance) << ": " << to_string(r.status)
-                  << ", " << r.evaluations << " evaluations, " << number(seconds_of(r)) << " s, peak "
-                  << number(peak_rss_mib()) << " MiB" << (r.reason.empty() ? "" : " (" + r.reason + ")") << "\n";
-        out.row({std::to_string(o.n), o.linear_solver, number(tolerance), std::string(to_string(r.status)), csv_text(r.reason),
-                 std::to_string(r.evaluations), std::to_string(r.newton_steps), number(seconds_of(r)),
-                 number(r.max_relative_area_error), number(peak_rss_mib()), std::to_string(thread_count())});
-        if (!o.split.empty() && tolerance == o.tolerances.back() && !r.weights.empty()) write_split(o, p, r);
+        for (int k = 1; k <= o.repeat; ++k) {
+            OtDef def = make_def(OtMethod::newton, p.free_surface, tolerance, o.max_evaluations);
+            def.solver.linear_solver = parse_name<NewtonLinearSolver>(o.linear_solver);
+            def.solver.line_search = parse_name<NewtonLineSearch>(o.line_search);
+            const OtResult r = solve_ot(p.sites, p.targets, def, balls);
+            std::cerr << "goal " << o.problem << " N=" << o.n << " " << o.linear_solver << " " << o.line_search << " "
+                      << o.start << " tol " << number(tolerance) << ": " << to_string(r.status) << ", " << r.evaluations
+                      << " evaluations, " << number(seconds_of(r)) << " s, peak " << number(peak_rss_mib()) << " MiB"
+                      << (r.reason.empty() ? "" : " (" + r.reason + ")") << "\n";
+            out.row({std::to_string(o.n), o.problem, o.linear_solver, o.line_search, o.start, number(tolerance), std::to_string(k),
+                     std::string(to_string(r.status)), csv_text(r.reason), std::to_string(r.evaluations),
+                     std::to_string(r.newton_steps), std::to_string(r.profile.rejected_steps), number(seconds_of(r)),
+                     number(r.profile.diagram_ms / 1000.0), number(r.profile.factorisation_ms / 1000.0),
+                     number(r.max_relative_area_error), number(peak_rss_mib()), std::to_string(thread_count())});
+            if (!o.split.empty() && tolerance == o.tolerances.back() && k == o.repeat && !r.weights.empty()) write_split(o, p, r);
+        }
     }
     return 0;
 }
@@ -441,13 +476,18 @@ int main(int argc, char** argv) {
     c->add_option("--history", conv.history, "CSV of the full run's error history to append to");
 
     GoalOptions goal;
-    CLI::App* g = app.add_subcommand("goal", "Newton cold start, uniform random sites, no air: time, evaluations, peak RSS");
+    CLI::App* g = app.add_subcommand("goal", "Newton cold starts, uniform sites or a free-surface blob: time, evaluations, peak RSS");
     g->add_option("--n", goal.n, "sites");
+    g->add_option("--problem", goal.problem, "uniform (no air) | blob (a disk of fluid, free surface)");
+    g->add_option("--start", goal.start, "cold (the solver's own) | balls (λ/π passed as initial weights: no volume fit)");
     g->add_option("--tolerance", goal.tolerances, "tolerances (repeat); one solve each");
-    g->add_option("--linear-solver", goal.linear_solver, "cholesky | conjugate_gradient");
+    g->add_option("--linear-solver", goal.linear_solver, names_text<NewtonLinearSolver>());
+    g->add_option("--line-search", goal.line_search, names_text<NewtonLineSearch>());
     g->add_option("--max-evaluations", goal.max_evaluations, "cap on diagrams per solve");
+    g->add_option("--repeat", goal.repeat, "solves per tolerance, one row each");
     g->add_option("--out", goal.out, "CSV to append to (- for stdout)");
     g->add_option("--split", goal.split, "CSV to append the last solve's time per phase to (OtResult::profile)");
+    g->add_option("--write-sites", goal.write_sites, "write the problem's sites as CSV x,y to this file and exit");
 
     SimulationOptions sim;
     CLI::App* s = app.add_subcommand("simulation", "warm-started solves of a preset stepped with the Stepper");

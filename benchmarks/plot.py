@@ -2,7 +2,8 @@
 
     /usr/bin/python3 benchmarks/plot.py benchmarks/results docs/img
 
-Writes docs/img/solver_error_vs_evaluations.png, solver_error_vs_seconds.png, diagram_backends.png and
+Writes docs/img/solver_error_vs_evaluations.png, solver_error_vs_seconds.png, diagram_backends.png,
+linear_solvers.png and
 <results>/tables.md (the tables of docs/benchmarks.md, so that the numbers there are copied, not typed).
 Needs matplotlib (the system Python has it; run with /usr/bin/python3).
 """
@@ -159,7 +160,8 @@ if convergence:
 
 
 # --- diagram backends --------------------------------------------------------------------------------
-VARIANTS = [("cgal_no_air", "-o"), ("cgal_air", "--o"), ("clipper_no_air", "-s"), ("clipper_air", "--s")]
+VARIANTS = [("cgal_no_air", "-o"), ("cgal_air", "--o"), ("clipper_no_air", "-s"), ("clipper_air", "--s"),
+            ("cgal_insert_only_no_air", ":^")]
 diagrams = {}
 for threads in [2, 1]:
     d = {}
@@ -175,8 +177,8 @@ if diagrams:
         for variant, style in VARIANTS:
             pts = sorted((n, t) for (v, n), t in d.items() if v == variant)
             if pts:
-                ax.plot([p[0] for p in pts], [p[1] for p in pts], style,
-                        color="tab:green" if variant.startswith("cgal") else "tab:red", label=variant.replace("_", " "))
+                colour = "tab:grey" if "insert" in variant else "tab:green" if variant.startswith("cgal") else "tab:red"
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], style, color=colour, label=variant.replace("_", " "))
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("sites N")
@@ -184,8 +186,8 @@ if diagrams:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     axes[0][0].set_ylabel("ms per diagram (median of 3)")
-    fig.suptitle("compute_power_diagram: CGAL vs the O(N²) clipper, uniform random sites (shared 2-core machine)",
-                 fontsize=10)
+    fig.suptitle("compute_power_diagram: CGAL vs the O(N²) clipper and a bare CGAL insertion, uniform random sites "
+                 "(shared 2-core machine)", fontsize=10)
     fig.tight_layout()
     fig.savefig(IMAGES / "diagram_backends.png", dpi=110)
     plt.close(fig)
@@ -206,33 +208,58 @@ if diagrams:
             out.append(f"| {n} | {ms('cgal_no_air')} | {ms('clipper_no_air')} | {ratio('cgal_no_air', 'clipper_no_air')} | "
                        f"{ms('cgal_air')} | {ms('clipper_air')} | {ratio('cgal_air', 'clipper_air')} |")
     out.append("")
+    out.append("### One CGAL diagram against a bare CGAL insertion of the same weighted points\n")
+    for threads, d in diagrams.items():
+        out.append(f"\n**{threads} thread{'s' if threads > 1 else ''}** (median of 3 repetitions; insertion: "
+                   "`Regular_triangulation_2::insert(first, last)`, spatial sort included)\n")
+        out.append("| N | bare insertion, no air | CGAL diagram, no air | diagram / insertion | bare insertion, air weights | "
+                   "CGAL diagram, air | diagram / insertion |")
+        out.append("|---|---|---|---|---|---|---|")
+        for n in sorted({n for (v, n) in d if v.startswith("cgal_insert")}):
+            row = [str(n)]
+            for bare, diagram in [("cgal_insert_only_no_air", "cgal_no_air"), ("cgal_insert_only_air", "cgal_air")]:
+                if (bare, n) in d and (diagram, n) in d:
+                    row += [f"{d[(bare, n)]:.3g} ms", f"{d[(diagram, n)]:.3g} ms", f"{d[(diagram, n)] / d[(bare, n)]:.2f}×"]
+                else:
+                    row += ["–", "–", "–"]
+            out.append("| " + " | ".join(row) + " |")
+    out.append("")
 
 
 # --- goals -------------------------------------------------------------------------------------------
-goals = read("goals.csv")
+def seconds_text(r):
+    return f"{float(r['seconds']):.3g}" if r.get("seconds") else "–"
+
+
+goals = [r for r in read("goals.csv") if "problem" in r]  # rows of the current format only
 if goals:
-    out.append("### Newton cold starts (uniform random sites, no air, 2 threads; one process per N)\n")
-    out.append("| N | tolerance | status | evaluations | Newton steps | seconds | final error | peak RSS |")
-    out.append("|---|---|---|---|---|---|---|---|")
+    out.append("### Newton cold starts (2 threads; one process per problem and N)\n")
+    out.append("| problem | N | tolerance | status | evaluations | Newton steps | rejected trials | seconds | "
+               "diagrams | factorisations | final error | peak RSS |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in goals:
         rss = f"{float(r['peak_rss_mib']):.0f} MiB" if r.get("peak_rss_mib") else "–"
-        secs = f"{float(r['seconds']):.3g}" if r.get("seconds") else "–"
         err = f"{float(r['final_error']):.1e}" if r.get("final_error") else "–"
-        out.append(f"| {r['n']} | {r['tolerance']} | {r['status']} | {r['evaluations'] or '–'} | {r['iterations'] or '–'} | "
-                   f"{secs} | {err} | {rss} |")
+        d = f"{float(r['diagram_seconds']):.3g} s" if r.get("diagram_seconds") else "–"
+        f = f"{float(r['factorisation_seconds']):.3g} s" if r.get("factorisation_seconds") else "–"
+        out.append(f"| {r['problem']} | {r['n']} | {r['tolerance']} | {r['status']} | {r['evaluations'] or '–'} | "
+                   f"{r['newton_steps'] or '–'} | {r['rejected_steps'] or '–'} | {seconds_text(r)} | {d} | {f} | {err} | {rss} |")
     out.append("")
-split = read("newton_split.csv")
+split = [r for r in read("newton_split.csv") if "total_ms" in r]
 if split:
-    out.append("### Where a Newton solve's time goes (measured once at the solution, outside the solver)\n")
-    out.append("| N | one diagram | Jacobian | LDLT ordering + analysis | LDLT factorisation | nonzeros in L | "
-               "CG (compute + solve, iterations) | evaluations × diagram + steps × (Jacobian + LDLT) | the solve |")
-    out.append("|---|---|---|---|---|---|---|---|---|")
+    out.append("### Where a Newton solve's time goes (OtResult::profile of the last solve of each row above)\n")
+    out.append("| problem | N | evaluations | steps | total | start | Jacobian | factorisation | linear solve | "
+               "line search | of which diagrams | per diagram |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in split:
-        d, j, a, f = (float(r[k]) for k in ["diagram_s", "jacobian_s", "ldlt_analyze_s", "ldlt_factorize_s"])
-        model = int(r["solve_evaluations"]) * d + int(r["solve_iterations"]) * (j + a + f)
-        cg = f"{r['cg_compute_plus_solve_s']} s, {r['cg_iterations']} it." if r["cg_compute_plus_solve_s"] else "–"
-        out.append(f"| {r['n']} | {d:.3g} s | {j:.3g} s | {a:.3g} s | {f:.3g} s | {float(r['factor_nonzeros']):.3g} | {cg} | "
-                   f"{model:.3g} s ({int(r['solve_evaluations']) * d / model:.0%} diagrams) | {float(r['solve_seconds']):.3g} s |")
+        t = float(r["total_ms"])
+
+        def part(k):
+            return f"{float(r[k]) / 1e3:.3g} s ({float(r[k]) / t:.0%})"
+
+        out.append(f"| {r['problem']} | {r['n']} | {r['evaluations']} | {r['newton_steps']} | {t / 1e3:.3g} s | {part('start_ms')} | "
+                   f"{part('jacobian_ms')} | {part('factorisation_ms')} | {part('linear_solve_ms')} | {part('line_search_ms')} | "
+                   f"{part('diagram_ms')} | {float(r['ms_per_diagram']):.3g} ms |")
     out.append("")
 floor_rows = read("newton_floor.csv")
 if floor_rows:
@@ -245,14 +272,69 @@ if floor_rows:
                    f"{float(r['l2_floor']):.3g} | {float(r['max_before']):.3g} → {float(r['max_after_full_step']):.3g} | "
                    f"{float(r['l2_before']):.3g} → {float(r['l2_after_full_step']):.3g} | {float(r['l2_ratio']):.2f} |")
     out.append("")
-linear = read("linear_solvers.csv")
+
+linear = [r for r in read("linear_solvers.csv") if "problem" in r]
 if linear:
-    out.append("### Newton linear solver (cold start, tolerance 1e-8)\n")
-    out.append("| N | linear solver | status | reason | evaluations | seconds | final error |")
+    out.append("### Newton linear solvers (uniform sites, cold start to 1e-6, 2 threads)\n")
+    out.append("| N | linear solver | status | evaluations | seconds | of which factorisation (or set-up) | peak RSS |")
     out.append("|---|---|---|---|---|---|---|")
     for r in linear:
-        out.append(f"| {r['n']} | {r['linear_solver']} | {r['status']} | {r['reason'].strip(chr(34)) or '–'} | "
-                   f"{r['evaluations']} | {float(r['seconds']):.3g} | {float(r['final_error']):.1e} |")
+        f = f"{float(r['factorisation_seconds']):.3g} s" if r.get("factorisation_seconds") else "–"
+        rss = f"{float(r['peak_rss_mib']):.0f} MiB" if r.get("peak_rss_mib") else "–"
+        out.append(f"| {r['n']} | {r['linear_solver']} | {r['status']} | {r['evaluations'] or '–'} | {seconds_text(r)} | {f} | {rss} |")
+    out.append("")
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    for solver, style in [("cholmod", "-o"), ("boomeramg", "-s"), ("cholesky", "--^"), ("conjugate_gradient", ":v")]:
+        pts = sorted((int(r["n"]), float(r["seconds"])) for r in linear
+                     if r["linear_solver"] == solver and r["status"] == "converged" and r.get("seconds"))
+        if pts:
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], style, label=solver)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("sites N")
+    ax.set_ylabel("seconds, cold solve to 1e-6")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Newton linear solvers: uniform random sites, no air, 2 threads (shared machine)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(IMAGES / "linear_solvers.png", dpi=110)
+    plt.close(fig)
+
+line_search = read("line_search.csv")
+if line_search:
+    out.append("### The blob's damping and start (cold start to 1e-6, CHOLMOD, 2 threads)\n")
+    out.append("| N | line search | start | status | evaluations | Newton steps | rejected trials | seconds |")
+    out.append("|---|---|---|---|---|---|---|---|")
+    for r in line_search:
+        start = "fitted (N8)" if r["start"] == "cold" else "λ/π (balls)"
+        out.append(f"| {r['n']} | {r['line_search']} | {start} | {r['status']} | {r['evaluations']} | {r['newton_steps']} | "
+                   f"{r['rejected_steps']} | {seconds_text(r)} |")
+    out.append("")
+
+comparison = read("comparison.csv")
+if comparison:
+    out.append("### The same points with f5c63f4 and with this library (`otfluid-run solve`, tolerance 1e-6, 2 threads)\n")
+    out.append("Median of the repeats; the solve's own time; peak RSS of the whole process.\n")
+    out.append("| problem | N | f5c63f4 seconds | evaluations | peak RSS | this library seconds | evaluations | peak RSS | "
+               "faster by | repeats |")
+    out.append("|---|---|---|---|---|---|---|---|---|---|")
+    groups = defaultdict(list)
+    for r in comparison:
+        groups[(r["problem"], int(r["n"]), r["version"])].append(r)
+    for problem, n in sorted({(p, n) for (p, n, _) in groups}, key=lambda k: (k[0] != "uniform", k[1])):
+        row, medians = [problem, label_n(n)], {}
+        for version in ["baseline", "current"]:
+            rows = [r for r in groups.get((problem, n, version), []) if r["status"] == "converged" and r["seconds"]]
+            if not rows:
+                row += ["–", "–", "–"]
+                continue
+            medians[version] = statistics.median(float(r["seconds"]) for r in rows)
+            evals = "/".join(sorted({r["evaluations"] for r in rows}))
+            peak = max(int(r["peak_rss_kib"]) for r in rows if r["peak_rss_kib"]) * 1024
+            row += [f"{medians[version]:.3g}", evals, f"{peak / 1e9:.3g} GB"]
+        row.append(f"{medians['baseline'] / medians['current']:.2f}×" if len(medians) == 2 else "–")
+        row.append(str(max(len(groups.get((problem, n, v), [])) for v in ["baseline", "current"])))
+        out.append("| " + " | ".join(row) + " |")
     out.append("")
 
 

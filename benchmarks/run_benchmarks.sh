@@ -11,6 +11,11 @@
 #   benchmarks/run_benchmarks.sh --only goals,simulation    rerun some sections (names as in sections.csv);
 #                                                the other sections' CSVs are kept
 #
+# The `comparison` section also builds the baseline, commit f5c63f4 (git archive, in build-bench/baseline),
+# and runs it on the very same points as the library measured: both through `otfluid-run solve` on one
+# sites CSV per problem, taking the solve's own time (f5c63f4 prints it only to a terminal: run under
+# script(1)) and the peak memory of the process (/usr/bin/time).
+#
 # Every section's start time, load average and duration go to results/sections.csv: the machine is
 # shared, and a number measured under load is only comparable with the load beside it.
 set -euo pipefail
@@ -61,6 +66,8 @@ done
 bench_diagram=$build/benchmarks/otfluid-bench-diagram
 bench=$build/benchmarks/otfluid-bench-solvers
 run=$build/apps/otfluid-run/otfluid-run
+baseline_commit=f5c63f4
+baseline_run=$root/build-bench/baseline/apps/otfluid-run/otfluid-run
 mkdir -p "$results"
 [[ -z $only ]] && rm -f "$results"/*.csv "$results"/*.txt "$results"/*.json "$results"/*.md
 
@@ -150,31 +157,113 @@ if [[ $quick == 0 ]] && wanted lbfgs-1e5; then
   end
 fi
 
-# 3. The goals: Newton cold start, uniform random sites, no air, 2 threads; one process per N so that
-#    ru_maxrss is that N's peak.
+# 3. The goals: Newton cold starts on the two problems, 2 threads; one process per (problem, N) so that
+#    ru_maxrss is that solve's peak. The blob at N = 10⁶ is stopped after 20 minutes if it has not finished.
 if wanted goals; then
   rm -f "$results/goals.csv" "$results/newton_split.csv"
   begin goals
   goal() { "$bench" --threads 2 goal --out "$results/goals.csv" --split "$results/newton_split.csv" "$@"; }
-  goal --n 10000 --tolerance 1e-6 --tolerance 1e-8
-  if [[ $quick == 0 ]]; then
-    goal --n 100000 --tolerance 1e-6 --tolerance 1e-8
-    # N = 10⁶ with the default (Cholesky) linear solver: stopped after 6 minutes if it has not finished.
-    if ! timeout 360 "$bench" --threads 2 goal --n 1000000 --tolerance 1e-6 --out "$results/goals.csv" \
-         --split "$results/newton_split.csv"; then
-      echo "1000000,cholesky,1e-06,timeout,\"stopped by timeout 360 s\",,,,,," >> "$results/goals.csv"
+  for problem in uniform blob; do
+    goal --problem $problem --n 10000 --tolerance 1e-6 --tolerance 1e-10
+    if [[ $quick == 0 ]]; then
+      goal --problem $problem --n 100000 --tolerance 1e-6 --tolerance 1e-10
+      if ! timeout 1200 "$bench" --threads 2 goal --problem $problem --n 1000000 --tolerance 1e-6 --out "$results/goals.csv" \
+           --split "$results/newton_split.csv"; then
+        echo "1000000,$problem,cholmod,armijo,cold,1e-06,1,timeout,\"stopped by timeout 1200 s\",,,,,,,,," >> "$results/goals.csv"
+      fi
     fi
-  fi
+  done
   end
 fi
+
+# 3b. Each Newton linear solver on the uniform problem, cold start to 1e-6 (the chart of seconds against N).
+#     Eigen's conjugate gradient stops at N = 10⁵ (45 s there at f5c63f4), SimplicialLDLT and BoomerAMG
+#     at N = 10⁶ are stopped after 10 minutes.
 if wanted linear-solvers; then
   rm -f "$results/linear_solvers.csv"
   begin linear-solvers
-  for n in 10000 $([[ $quick == 1 ]] || echo 100000); do
-    for solver in cholesky conjugate_gradient; do
-      "$bench" --threads 2 goal --n "$n" --tolerance 1e-8 --linear-solver "$solver" --out "$results/linear_solvers.csv"
+  for n in 10000 $([[ $quick == 1 ]] || echo 100000 1000000); do
+    for solver in cholmod boomeramg cholesky conjugate_gradient; do
+      [[ $solver == conjugate_gradient && $n -gt 100000 ]] && continue
+      timeout 600 "$bench" --threads 2 goal --n "$n" --tolerance 1e-6 --linear-solver "$solver" \
+        --out "$results/linear_solvers.csv" || echo "$n,uniform,$solver,armijo,cold,1e-06,1,timeout,\"stopped by timeout 600 s\",,,,,,,,," >> "$results/linear_solvers.csv"
     done
   done
+  end
+fi
+
+# 3c. The blob's damping: Armijo on the dual against KMT's ℓ2 test, from the fitted cold start (N8) and from
+#     λ/π ("balls", sdot's start and otfluid's before the fit), 3 seeds' worth of N = 10⁴ in one process each.
+if wanted line-search; then
+  rm -f "$results/line_search.csv"
+  begin line-search
+  for n in 10000 $([[ $quick == 1 ]] || echo 100000); do
+    for line_search in armijo kmt; do
+      for start in cold balls; do
+        "$bench" --threads 2 goal --problem blob --n "$n" --tolerance 1e-6 --line-search $line_search --start $start \
+          --out "$results/line_search.csv"
+      done
+    done
+  done
+  end
+fi
+
+# 3d. The same points with f5c63f4 and with this library, through `otfluid-run solve`, interleaved, 3 times
+#     each (the blob at N = 10⁶ once, with this library only: f5c63f4 would take hours).
+if wanted comparison; then
+  begin comparison
+  for attempt in 1 2 3; do
+    if [[ -x $baseline_run ]] || {
+         rm -rf "$root/build-bench/baseline-source" && mkdir -p "$root/build-bench/baseline-source" &&
+         git -C "$root" archive $baseline_commit | tar -x -C "$root/build-bench/baseline-source" &&
+         cmake -S "$root/build-bench/baseline-source" -B "$root/build-bench/baseline" -DCMAKE_BUILD_TYPE=Release \
+           -DOTFLUID_BUILD_TESTS=OFF >/dev/null &&
+         cmake --build "$root/build-bench/baseline" -j2 --target otfluid-run >/dev/null; }; then
+      break
+    fi
+    [[ $attempt == 3 ]] && { echo "run_benchmarks: the baseline build failed three times" >&2; exit 1; }
+    sleep 60
+  done
+  echo "version,problem,n,repeat,status,evaluations,seconds,peak_rss_kib,load_1min_before" > "$results/comparison.csv"
+  points=$(mktemp -d /tmp/otfluid-bench-points.XXXXXX)
+  compare() {  # problem n repeats versions...
+    local problem=$1 n=$2 repeats=$3; shift 3
+    local sites=$points/${problem}_$n.csv volume=()
+    [[ $problem == blob ]] && volume=(--fluid-volume 0.5)
+    "$bench" goal --problem "$problem" --n "$n" --write-sites "$sites"
+    for repeat in $(seq 1 "$repeats"); do
+      for version in "$@"; do
+        local load log=$points/log.txt status evaluations seconds peak
+        load=$(cut -d' ' -f1 /proc/loadavg)
+        if [[ $version == current ]]; then
+          OMP_NUM_THREADS=2 /usr/bin/time -f "peak_kib %M" -o "$points/time.txt" "$run" solve --sites "$sites" "${volume[@]}" \
+            --tolerance 1e-6 --out "$points/out.csv" --json "$points/summary.json" > /dev/null 2> "$log" || true
+          status=$($python -c "import json,sys; print(json.load(open(sys.argv[1]))['status'])" "$points/summary.json")
+          evaluations=$($python -c "import json,sys; print(json.load(open(sys.argv[1]))['evaluations'])" "$points/summary.json")
+          seconds=$($python -c "import json,sys; print(json.load(open(sys.argv[1]))['profile']['total_ms'] / 1000)" "$points/summary.json")
+        else
+          # f5c63f4 reports its solve only to a terminal.
+          OMP_NUM_THREADS=2 script -qec "/usr/bin/time -f 'peak_kib %M' -o $points/time.txt $baseline_run solve \
+            --sites $sites ${volume[*]} --tolerance 1e-6 --out $points/out.csv" /dev/null > "$log" 2>&1 || true
+          status=$(grep -q "solve: converged" "$log" && echo converged || echo failed)
+          evaluations=$(tr '\r' '\n' < "$log" | sed -n 's/.*converged, \([0-9]*\) evaluations.*/\1/p' | tail -1)
+          seconds=$(tr '\r' '\n' < "$log" | sed -n 's/.*, \([0-9.]*\) s; wrote.*/\1/p' | tail -1)
+        fi
+        peak=$(sed -n 's/peak_kib //p' "$points/time.txt")
+        echo "$version,$problem,$n,$repeat,$status,$evaluations,$seconds,$peak,$load" >> "$results/comparison.csv"
+        echo "  $version $problem N=$n #$repeat: $status, $evaluations evaluations, $seconds s, peak $peak KiB" >&2
+      done
+    done
+  }
+  for problem in uniform blob; do
+    compare $problem 10000 3 baseline current
+    [[ $quick == 1 ]] || compare $problem 100000 3 baseline current
+  done
+  if [[ $quick == 0 ]]; then
+    compare uniform 1000000 3 baseline current
+    compare blob 1000000 1 current
+  fi
+  rm -rf "$points"
   end
 fi
 

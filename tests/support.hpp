@@ -84,6 +84,20 @@ inline std::vector<Vec2> gaussian_clusters(std::size_t n, std::uint64_t seed) {
     return sites;
 }
 
+// Uniform in the disk of area `area` centred in the unit box, by rejection from its bounding square: a
+// compact blob of fluid (the free-surface benchmark of docs/benchmarks.md).
+inline std::vector<Vec2> disk_sites(std::size_t n, std::uint64_t seed, double area = 0.5) {
+    Random random(seed);
+    const double radius = std::sqrt(area / 3.141592653589793);
+    std::vector<Vec2> sites;
+    sites.reserve(n);
+    while (sites.size() < n) {
+        const Vec2 p{random.uniform(0.5 - radius, 0.5 + radius), random.uniform(0.5 - radius, 0.5 + radius)};
+        if (squared_norm(p - Vec2{0.5, 0.5}) < radius * radius) sites.push_back(p);
+    }
+    return sites;
+}
+
 // A k × k grid with each site moved by up to 30% of the spacing: well spread, as particles of a fluid.
 inline std::vector<Vec2> jittered_grid(std::size_t k, std::uint64_t seed) {
     Random random(seed);

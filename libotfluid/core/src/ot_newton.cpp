@@ -22,7 +22,9 @@ namespace otfluid::detail {
 
 // The linear system of one Newton step and its solver, kept from one step (and one solve) to the next.
 struct NewtonWorkspace {
-    std::vector<Eigen::Triplet<double>> triplets;
+    std::vector<double> coupling;      // per diagram edge: its off-diagonal Jacobian entry (0: no coupling)
+    std::vector<double> diagonal;
+    std::vector<int> column_fill;
     SparseMatrix jacobian;
     Vector rhs;
     Vector step;
@@ -54,13 +56,13 @@ int find_root(std::vector<int>& parent, int i) {
 }
 
 // The connected groups of cells (linked by edges of positive length): the root site of each site.
-std::vector<int> cell_groups(std::size_t n, const std::vector<JacobianEntry>& entries) {
+std::vector<int> cell_groups(std::size_t n, const PowerDiagram& diagram, const std::vector<double>& coupling) {
     std::vector<int> parent(n);
     std::iota(parent.begin(), parent.end(), 0);
-    for (const JacobianEntry& e : entries)
-        if (e.row < e.col && e.value != 0.0) {
-            const int a = find_root(parent, e.row);
-            const int b = find_root(parent, e.col);
+    for (std::size_t k = 0; k < diagram.edges.size(); ++k)
+        if (coupling[k] != 0.0) {
+            const int a = find_root(parent, diagram.edges[k].i);
+            const int b = find_root(parent, diagram.edges[k].j);
             if (a != b) parent[std::max(a, b)] = std::min(a, b);
         }
     for (std::size_t i = 0; i < n; ++i) parent[i] = find_root(parent, static_cast<int>(i));
@@ -227,23 +229,72 @@ void fit_fluid_volume(const OtProblem& problem, std::vector<double>& weights, Po
 }
 
 // J δ = λ − |C|  (N3) at `weights`, with one weight per air-free group pinned (N4) and each pinned
-// group's mean residual projected out (N5), into workspace.jacobian and workspace.rhs.
+// group's mean residual projected out (N5), into workspace.jacobian and workspace.rhs. The entries are
+// those of area_jacobian(), summed in the same order; the matrix is written column by column straight from
+// the diagram's edges, sorted by (i, j): column c gets its rows i < c from the edges (i, c) before its
+// diagonal and its rows j > c from the edges (c, j) after it, already in order (Eigen's setFromTriplets
+// sorting them was half the assembly at N = 10⁶).
 void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std::span<const double> weights,
                      NewtonWorkspace& workspace) {
     const std::size_t n = problem.size();
-    const std::vector<JacobianEntry> entries = area_jacobian(diagram, problem.sites, weights, problem.def->free_surface);
-    const std::vector<int> group = cell_groups(n, entries);
+    const std::vector<SharedEdge>& edges = diagram.edges;
+    // ∂|C_i|/∂w_j = −ℓ_ij / (2 |y_i − y_j|) (N1), and the diagonal: their negated row sums plus the arcs (N2).
+    std::vector<double>& coupling = workspace.coupling;
+    coupling.assign(edges.size(), 0.0);
+    std::vector<double>& diagonal = workspace.diagonal;
+    diagonal.assign(n, 0.0);
+    for (std::size_t k = 0; k < edges.size(); ++k) {
+        const SharedEdge& e = edges[k];
+        const double distance = norm(problem.sites[static_cast<std::size_t>(e.j)] - problem.sites[static_cast<std::size_t>(e.i)]);
+        if (!(e.length > 0.0) || !(distance > 0.0)) continue;
+        coupling[k] = -e.length / (2.0 * distance);
+        diagonal[static_cast<std::size_t>(e.i)] -= coupling[k];
+        diagonal[static_cast<std::size_t>(e.j)] -= coupling[k];
+    }
+    if (problem.def->free_surface)
+        for (std::size_t i = 0; i < n; ++i) {
+            const double arc = diagram.cells[i].arc_length;
+            if (arc > 0.0 && weights[i] > 0.0) diagonal[i] += arc / (2.0 * std::sqrt(weights[i]));
+        }
+    const std::vector<int> group = cell_groups(n, diagram, coupling);
     const std::vector<int> pins = pinned_sites(diagram, group, problem.def->free_surface);
     std::vector<char> pinned(n, 0);
-    for (int p : pins) pinned[p] = 1;
-    std::vector<Eigen::Triplet<double>>& triplets = workspace.triplets;
-    triplets.clear();
-    triplets.reserve(entries.size());
-    for (const JacobianEntry& e : entries)
-        if (!pinned[e.row] && !pinned[e.col]) triplets.emplace_back(e.row, e.col, e.value);
-    for (int p : pins) triplets.emplace_back(p, p, 1.0);
-    workspace.jacobian.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
-    workspace.jacobian.setFromTriplets(triplets.begin(), triplets.end());
+    for (int p : pins) pinned[static_cast<std::size_t>(p)] = 1;
+    const auto kept = [&](std::size_t k) {
+        return coupling[k] != 0.0 && !pinned[static_cast<std::size_t>(edges[k].i)] && !pinned[static_cast<std::size_t>(edges[k].j)];
+    };
+
+    SparseMatrix& jacobian = workspace.jacobian;
+    std::vector<int>& fill = workspace.column_fill;
+    fill.assign(n + 1, 1);  // every column has its diagonal
+    fill[0] = 0;
+    for (std::size_t k = 0; k < edges.size(); ++k)
+        if (kept(k)) {
+            ++fill[static_cast<std::size_t>(edges[k].i) + 1];
+            ++fill[static_cast<std::size_t>(edges[k].j) + 1];
+        }
+    for (std::size_t c = 0; c < n; ++c) fill[c + 1] += fill[c];
+    jacobian = SparseMatrix(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+    jacobian.resizeNonZeros(fill[n]);
+    int* outer = jacobian.outerIndexPtr();
+    int* inner = jacobian.innerIndexPtr();
+    double* value = jacobian.valuePtr();
+    std::copy(fill.begin(), fill.end(), outer);
+    const auto put = [&](std::size_t column, int row, double v) {
+        const int at = fill[column]++;
+        inner[at] = row;
+        value[at] = v;
+    };
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        put(i, static_cast<int>(i), pinned[i] ? 1.0 : diagonal[i]);
+        for (; k < edges.size() && static_cast<std::size_t>(edges[k].i) == i; ++k)
+            if (kept(k)) {
+                put(i, edges[k].j, coupling[k]);
+                put(static_cast<std::size_t>(edges[k].j), edges[k].i, coupling[k]);
+            }
+    }
+
     workspace.rhs.resize(static_cast<Eigen::Index>(n));
     for (std::size_t i = 0; i < n; ++i)
         workspace.rhs[static_cast<Eigen::Index>(i)] = problem.targets[i] - diagram.cells[i].area;

@@ -52,13 +52,11 @@ constexpr double no_shared_edge = -1.0;
 constexpr int infinite_vertex = -1;
 
 // The triangulation edge from a site to neighbour `j` (its site index; `rank_j` its place in the insertion
-// order), the third vertex of the face on the edge's left (the next neighbour counter-clockwise) and that
-// face's weighted circumcentre, where the cell's edge along j's bisector ends (NaN for an infinite face).
+// order) and the third vertex of the face on the edge's left: the next neighbour counter-clockwise.
 struct Link {
     int j = 0;
     int rank_j = 0;
     int next_rank = infinite_vertex;
-    Vec2 end;
 };
 
 }  // namespace
@@ -78,9 +76,7 @@ struct CgalDiagramBuilder::Impl {
     std::vector<int> row_start;
     std::vector<Link> links;
     std::vector<double> shared_length;   // aligned with links; no_shared_edge when not an edge
-    std::vector<int> edge_start;         // per site: its first entry of diagram.edges
     std::vector<std::array<int, 3>> faces;  // vertex ranks counter-clockwise, infinite_vertex for the infinite one
-    std::vector<Vec2> face_centre;           // their weighted circumcentres; NaN for the infinite faces
     std::vector<int> fill;
 
     void reset(std::span<const Vec2> s, const DiagramDef& d);
@@ -118,8 +114,8 @@ void CgalDiagramBuilder::Impl::reset(std::span<const Vec2> s, const DiagramDef& 
 
 // Every triangulation edge between two sites as a link of each, in rows by rank (vertex infos are ranks),
 // from the faces in memory order: a face (a, b, c) counter-clockwise lies left of a → b, b → c and c → a,
-// so it gives those three links their next neighbours c, a and b and their ends, its circumcentre; the
-// infinite faces give the hull edges theirs (infinite, NaN). In dimension 1 from the edges, with neither.
+// so it gives those three links their next neighbours c, a and b; the infinite faces give the hull edges
+// theirs (infinite). In dimension 1 from the edges, with none.
 void CgalDiagramBuilder::Impl::list_links(const RegularTriangulation& triangulation) {
     const std::size_t n = sites.size();
     const auto rank_of = [&](VertexHandle v) { return triangulation.is_infinite(v) ? infinite_vertex : v->info(); };
@@ -146,15 +142,6 @@ void CgalDiagramBuilder::Impl::list_links(const RegularTriangulation& triangulat
         }
     }
     for (std::size_t r = 0; r < n; ++r) row_start[r + 1] += row_start[r];
-    const int face_count = static_cast<int>(faces.size());
-    face_centre.resize(faces.size());
-#pragma omp parallel for schedule(static) if (face_count >= 2 * parallel_min_cells)
-    for (int k = 0; k < face_count; ++k) {
-        const std::array<int, 3>& v = faces[static_cast<std::size_t>(k)];
-        face_centre[static_cast<std::size_t>(k)] = finite(v[0], v[1]) && v[2] != infinite_vertex
-                                                       ? circumcentre(v[0], v[1], v[2])
-                                                       : Vec2{std::numeric_limits<double>::quiet_NaN(), 0.0};
-    }
     links.resize(static_cast<std::size_t>(row_start.back()));
     fill.assign(row_start.begin(), row_start.end() - 1);
     for (std::size_t k = 0; k < faces.size(); ++k) {
@@ -164,13 +151,13 @@ void CgalDiagramBuilder::Impl::list_links(const RegularTriangulation& triangulat
             const int b = v[(m + 1) % 3];
             if (!finite(a, b)) continue;
             links[static_cast<std::size_t>(fill[static_cast<std::size_t>(a)]++)] = {
-                static_cast<int>(order[static_cast<std::size_t>(b)]), b, v[(m + 2) % 3], face_centre[k]};
+                static_cast<int>(order[static_cast<std::size_t>(b)]), b, v[(m + 2) % 3]};
         }
     }
 }
 
 // The weighted circumcentre of the face with vertices (a, b, c) counter-clockwise (ranks), computed from
-// its vertex of smallest rank: it depends on the three sites alone, not on the face's internal order.
+// its vertex of smallest rank: the same bits in each of the three cells around it.
 Vec2 CgalDiagramBuilder::Impl::circumcentre(int a, int b, int c) const {
     std::array<int, 3> v{a, b, c};
     std::rotate(v.begin(), std::min_element(v.begin(), v.end()), v.end());
@@ -206,13 +193,15 @@ bool CgalDiagramBuilder::Impl::dual_polygon(int r, LabelledPolygon& polygon) con
         if (k == end) return false;
     }
     if (k != begin) return false;
-    // Vertex m is where edge m − 1 ends; edge m runs along b_m's bisector.
-    const Link* previous = &links[static_cast<std::size_t>(chain.back())];
+    // Vertex m is the circumcentre of the face (r, b_{m-1}, b_m); edge m runs along b_m's bisector.
+    int previous = links[static_cast<std::size_t>(chain.back())].rank_j;
     for (const int row : chain) {
-        if (!near_box.contains(previous->end)) return false;  // also false for NaN
-        polygon.vertices.push_back(previous->end);
-        previous = &links[static_cast<std::size_t>(row)];
-        polygon.labels.push_back(previous->j);
+        const Link& link = links[static_cast<std::size_t>(row)];
+        const Vec2 c = circumcentre(r, previous, link.rank_j);
+        if (!near_box.contains(c)) return false;  // also false for NaN
+        polygon.vertices.push_back(c);
+        polygon.labels.push_back(link.j);
+        previous = link.rank_j;
     }
     return true;
 }
@@ -267,7 +256,6 @@ void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagr
         visible[static_cast<std::size_t>(v->info())] = 1;
     list_links(triangulation);
     shared_length.assign(links.size(), no_shared_edge);
-    edge_start.assign(sites.size() + 1, 0);
     out.box_area = def.box.area();
     out.cells.resize(sites.size());
 
@@ -287,27 +275,18 @@ void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagr
                 __builtin_prefetch(ahead + sizeof(Cell) - 1, 1);
             }
             cell_of(r, out.cells[i], polygon, scratch);
-            int edges = 0;
-            for (int k = row_start[row]; k < row_start[row + 1]; ++k)
-                edges += links[static_cast<std::size_t>(k)].j > static_cast<int>(i) &&
-                         shared_length[static_cast<std::size_t>(k)] != no_shared_edge;
-            edge_start[i + 1] = edges;
         }
-        // Each pair once, from the cell of its smaller site: sorted by (i, j).
-#pragma omp single
-        {
-            for (int i = 0; i < n; ++i) edge_start[static_cast<std::size_t>(i) + 1] += edge_start[static_cast<std::size_t>(i)];
-            out.edges.resize(static_cast<std::size_t>(edge_start.back()));
-        }
-#pragma omp for schedule(static)
-        for (int i = 0; i < n; ++i) {
-            const std::size_t row = static_cast<std::size_t>(rank[static_cast<std::size_t>(i)]);
-            int e = edge_start[static_cast<std::size_t>(i)];
-            for (int k = row_start[row]; k < row_start[row + 1]; ++k) {
-                const Link& link = links[static_cast<std::size_t>(k)];
-                const double length = shared_length[static_cast<std::size_t>(k)];
-                if (link.j > i && length != no_shared_edge) out.edges[static_cast<std::size_t>(e++)] = {i, link.j, length};
-            }
+    }
+
+    // Each pair once, from the cell of its smaller site: sorted by (i, j). Serial: a second parallel loop
+    // and its barriers cost more than they saved when another process held the second core.
+    out.edges.clear();
+    for (int i = 0; i < n; ++i) {
+        const std::size_t row = static_cast<std::size_t>(rank[static_cast<std::size_t>(i)]);
+        for (int k = row_start[row]; k < row_start[row + 1]; ++k) {
+            const Link& link = links[static_cast<std::size_t>(k)];
+            const double length = shared_length[static_cast<std::size_t>(k)];
+            if (link.j > i && length != no_shared_edge) out.edges.push_back({i, link.j, length});
         }
     }
 }
