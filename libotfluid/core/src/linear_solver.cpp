@@ -13,6 +13,9 @@
 
 #include <algorithm>
 #include <cstring>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <numeric>
 #include <vector>
 
@@ -98,6 +101,15 @@ private:
     Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower | Eigen::Upper, Eigen::IncompleteCholesky<double>> cg_;
 };
 
+// Hands the heap's free memory back to the system (glibc). A diagram's triangulation at N = 10⁶ is ~250 MB
+// of mid-sized blocks that glibc keeps after they are freed; a factor allocated on top of them set the peak
+// memory of a solve (10 % more at N = 3·10⁵). Called before each factorisation and after each release.
+void return_free_memory() {
+#ifdef __GLIBC__
+    malloc_trim(0);
+#endif
+}
+
 // CHOLMOD's own parallel loops (Debian's build has `omp parallel for num_threads(4)` in its supernodal
 // code) would oversubscribe two cores: they run on one thread, as CHOLMOD's results are the same either way.
 class SerialOpenMpRegions {
@@ -150,6 +162,7 @@ public:
         const Stopwatch watch;
         const SerialOpenMpRegions serial;
         openblas_set_num_threads(1);
+        return_free_memory();
         cholmod_sparse a = view(jacobian);
         if (!factor_ || !pattern_.same_as(jacobian)) {
             if (factor_) cholmod_free_factor(&factor_, &common_);
@@ -171,6 +184,12 @@ public:
         return ok;
     }
     void set_geometry(std::span<const Vec2> points) override { points_ = points; }
+    void release() override {
+        // Back to the symbolic factor: its values are freed, its structure kept for an unchanged pattern.
+        if (factor_ && factor_->xtype != CHOLMOD_PATTERN)
+            cholmod_change_factor(CHOLMOD_PATTERN, factor_->is_ll, factor_->is_super, 1, 1, factor_, &common_);
+        return_free_memory();
+    }
     bool solve(const Vector& rhs, double, Vector& x, OtProfile& profile) override {
         const Stopwatch watch;
         const SerialOpenMpRegions serial;
@@ -229,13 +248,14 @@ public:
             HYPRE_Init();
         }
     }
-    ~BoomerAmgSolver() override { release(); }
+    ~BoomerAmgSolver() override { release_hierarchy(); }
+    void release() override { release_hierarchy(); }
     BoomerAmgSolver(const BoomerAmgSolver&) = delete;
     BoomerAmgSolver& operator=(const BoomerAmgSolver&) = delete;
 
     bool factorise(const SparseMatrix& jacobian, OtProfile& profile) override {
         const Stopwatch watch;
-        release();
+        release_hierarchy();
         const int n = static_cast<int>(jacobian.rows());
         HYPRE_IJMatrixCreate(MPI_COMM_SELF, 0, n - 1, 0, n - 1, &matrix_);
         HYPRE_IJMatrixSetObjectType(matrix_, HYPRE_PARCSR);
@@ -299,7 +319,7 @@ public:
     }
 
 private:
-    void release() {
+    void release_hierarchy() {
         if (pcg_) HYPRE_ParCSRPCGDestroy(pcg_);
         if (amg_) HYPRE_BoomerAMGDestroy(amg_);
         if (matrix_) HYPRE_IJMatrixDestroy(matrix_);

@@ -30,6 +30,10 @@ public:
     // Where the unknowns are (unknown i at site i), for a solver that orders them by geometry; kept by
     // reference until the next call. Without it (or with the wrong count) such a solver orders by the graph.
     virtual void set_geometry(std::span<const Vec2>) {}
+    // Frees what only solves with the last factorisation need (the numeric factor), keeping what the next
+    // factorise() can reuse; solve() is then invalid until the next factorise(). Newton calls it after its
+    // solve: at N = 10⁶ the factor is a third of the memory, and the diagrams of the line search follow.
+    virtual void release() {}
 };
 
 std::unique_ptr<LinearSolver> make_linear_solver(NewtonLinearSolver kind);

@@ -308,8 +308,10 @@ void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std:
 bool solve_system(const OtProblem& problem, double error, NewtonWorkspace& workspace, OtProfile& profile) {
     LinearSolver& solver = workspace.solver_for(problem.solver().linear_solver);
     solver.set_geometry(problem.sites);
-    return solver.factorise(workspace.jacobian, profile) &&
-           solver.solve(workspace.rhs, std::min(1e-4, error), workspace.step, profile);
+    const bool solved = solver.factorise(workspace.jacobian, profile) &&
+                        solver.solve(workspace.rhs, std::min(1e-4, error), workspace.step, profile);
+    solver.release();  // the line search's diagrams need the memory more than the factor does
+    return solved;
 }
 
 enum class Damping { accepted, out_of_evaluations, no_acceptable_step };
