@@ -337,6 +337,7 @@ struct GoalOptions {
     std::string out = "-";
     std::string split;          // CSV: where the solve's time went (OtResult::profile), per phase
     std::string write_sites;    // CSV x,y of the problem's sites (shortest round-trip numbers), then exit
+    std::string history;        // CSV: the error after each accepted step and its α, of the last solve
 };
 
 Problem make_goal_problem(const GoalOptions& o) {
@@ -392,7 +393,14 @@ int run_goal(const GoalOptions& o) {
                      std::to_string(r.newton_steps), std::to_string(r.profile.rejected_steps), number(seconds_of(r)),
                      number(r.profile.diagram_ms / 1000.0), number(r.profile.factorisation_ms / 1000.0),
                      number(r.max_relative_area_error), number(peak_rss_mib()), std::to_string(thread_count())});
-            if (!o.split.empty() && tolerance == o.tolerances.back() && k == o.repeat && !r.weights.empty()) write_split(o, p, r);
+            const bool last = tolerance == o.tolerances.back() && k == o.repeat;
+            if (!o.split.empty() && last && !r.weights.empty()) write_split(o, p, r);
+            if (!o.history.empty() && last) {
+                CsvOut history(o.history, "n,problem,line_search,start,entry,error,step_size");
+                for (std::size_t e = 0; e < r.error_history.size(); ++e)
+                    history.row({std::to_string(o.n), o.problem, o.line_search, o.start, std::to_string(e),
+                                 number(r.error_history[e]), e > 0 ? number(r.step_sizes[e - 1]) : ""});
+            }
         }
     }
     return 0;
@@ -488,6 +496,7 @@ int main(int argc, char** argv) {
     g->add_option("--out", goal.out, "CSV to append to (- for stdout)");
     g->add_option("--split", goal.split, "CSV to append the last solve's time per phase to (OtResult::profile)");
     g->add_option("--write-sites", goal.write_sites, "write the problem's sites as CSV x,y to this file and exit");
+    g->add_option("--history", goal.history, "CSV to append the last solve's errors and step sizes to");
 
     SimulationOptions sim;
     CLI::App* s = app.add_subcommand("simulation", "warm-started solves of a preset stepped with the Stepper");

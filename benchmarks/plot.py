@@ -3,7 +3,7 @@
     /usr/bin/python3 benchmarks/plot.py benchmarks/results docs/img
 
 Writes docs/img/solver_error_vs_evaluations.png, solver_error_vs_seconds.png, diagram_backends.png,
-linear_solvers.png and
+linear_solvers.png, blob_damping.png and
 <results>/tables.md (the tables of docs/benchmarks.md, so that the numbers there are copied, not typed).
 Needs matplotlib (the system Python has it; run with /usr/bin/python3).
 """
@@ -46,6 +46,17 @@ def read(name):
 def size_class(n):
     """warm-grid rounds N to a square (1024, 99856): file it under the nearest power of ten."""
     return min(SIZES, key=lambda s: abs(s - int(n)) / s)
+
+
+def finish_axes(ax, xlabel, title, log_x=True):
+    """The common look of the charts: log axes, grid, legend."""
+    if log_x:
+        ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
 
 
 def label_n(n):
@@ -179,12 +190,7 @@ if diagrams:
             if pts:
                 colour = "tab:grey" if "insert" in variant else "tab:green" if variant.startswith("cgal") else "tab:red"
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], style, color=colour, label=variant.replace("_", " "))
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("sites N")
-        ax.set_title(f"{threads} thread{'s' if threads > 1 else ''}", fontsize=10)
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
+        finish_axes(ax, "sites N", f"{threads} thread{'s' if threads > 1 else ''}")
     axes[0][0].set_ylabel("ms per diagram (median of 3)")
     fig.suptitle("compute_power_diagram: CGAL vs the O(N²) clipper and a bare CGAL insertion, uniform random sites "
                  "(shared 2-core machine)", fontsize=10)
@@ -289,13 +295,8 @@ if linear:
                      if r["linear_solver"] == solver and r["status"] == "converged" and r.get("seconds"))
         if pts:
             ax.plot([p[0] for p in pts], [p[1] for p in pts], style, label=solver)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("sites N")
+    finish_axes(ax, "sites N", "Newton linear solvers: uniform random sites, no air, 2 threads (shared machine)")
     ax.set_ylabel("seconds, cold solve to 1e-6")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title("Newton linear solvers: uniform random sites, no air, 2 threads (shared machine)", fontsize=9)
     fig.tight_layout()
     fig.savefig(IMAGES / "linear_solvers.png", dpi=110)
     plt.close(fig)
@@ -310,6 +311,24 @@ if line_search:
         out.append(f"| {r['n']} | {r['line_search']} | {start} | {r['status']} | {r['evaluations']} | {r['newton_steps']} | "
                    f"{r['rejected_steps']} | {seconds_text(r)} |")
     out.append("")
+
+damping = read("line_search_history.csv")
+if damping:
+    sizes = sorted({int(r["n"]) for r in damping})
+    fig, axes = plt.subplots(1, len(sizes), figsize=(6.0 * len(sizes), 4.4), sharey=True, squeeze=False)
+    for ax, n in zip(axes[0], sizes):
+        for (line_search, start), style in [(("armijo", "cold"), "-o"), (("armijo", "balls"), "--o"),
+                                             (("kmt", "cold"), "-s"), (("kmt", "balls"), "--s")]:
+            rows = [r for r in damping if int(r["n"]) == n and r["line_search"] == line_search and r["start"] == start]
+            if rows:
+                label = f"{line_search}, {'fitted start (N8)' if start == 'cold' else 'λ/π start'}"
+                ax.plot([int(r["entry"]) for r in rows], [max(float(r["error"]), 1e-16) for r in rows], style,
+                        markersize=3, label=label)
+        finish_axes(ax, "accepted Newton step", f"blob, N = {label_n(n)}", log_x=False)
+    axes[0][0].set_ylabel("max relative area error")
+    fig.tight_layout()
+    fig.savefig(IMAGES / "blob_damping.png", dpi=110)
+    plt.close(fig)
 
 comparison = read("comparison.csv")
 if comparison:

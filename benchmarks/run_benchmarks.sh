@@ -193,15 +193,15 @@ if wanted linear-solvers; then
 fi
 
 # 3c. The blob's damping: Armijo on the dual against KMT's ℓ2 test, from the fitted cold start (N8) and from
-#     λ/π ("balls", sdot's start and otfluid's before the fit), 3 seeds' worth of N = 10⁴ in one process each.
+#     λ/π ("balls", sdot's start and otfluid's before the fit), with each solve's errors and step sizes.
 if wanted line-search; then
-  rm -f "$results/line_search.csv"
+  rm -f "$results/line_search.csv" "$results/line_search_history.csv"
   begin line-search
   for n in 10000 $([[ $quick == 1 ]] || echo 100000); do
     for line_search in armijo kmt; do
       for start in cold balls; do
         "$bench" --threads 2 goal --problem blob --n "$n" --tolerance 1e-6 --line-search $line_search --start $start \
-          --out "$results/line_search.csv"
+          --out "$results/line_search.csv" --history "$results/line_search_history.csv"
       done
     done
   done
