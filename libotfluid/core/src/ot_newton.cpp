@@ -203,7 +203,7 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
 }
 
 // (N8) The cold start with air, w_i = λ_i / π, leaves the disks mostly apart: they hold the fluid volume
-// only once the weights are a few times larger (3-4.5 times at N = 10⁴-10⁵ on a disk of fluid). Shifting
+// only once the weights are a few times larger. Shifting
 // every weight by s leaves the power diagram unchanged (only the disks grow), so no cell shrinks and none
 // can empty; the fluid area F(s) grows with slope F'(s) = Σ_i L_i^arc / (2 r_i) and is concave, so Newton's
 // iteration from s = 0 rises monotonically towards F(s) = Σλ. Each step costs a diagram; it stops within
@@ -211,6 +211,7 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
 constexpr double volume_fit_tolerance = 1e-2;
 
 void fit_fluid_volume(const OtProblem& problem, std::vector<double>& weights, PowerDiagram& diagram, OtResult& result) {
+    const Stopwatch watch;
     const double volume = problem.box_area() - problem.air_target;
     const std::vector<double> base = weights;
     double shift = 0.0;
@@ -226,6 +227,7 @@ void fit_fluid_volume(const OtProblem& problem, std::vector<double>& weights, Po
         problem.diagram(weights, diagram, result.profile);
         ++result.evaluations;
     }
+    result.profile.start_ms += watch.milliseconds();
 }
 
 // J δ = λ − |C|  (N3) at `weights`, with one weight per air-free group pinned (N4) and each pinned

@@ -86,7 +86,7 @@ struct OtDef {
 // Where a solve's time went, in milliseconds. The phases do not overlap and sum to total_ms up to the
 // bookkeeping between them; diagram_ms counts every diagram, whichever phase built it.
 struct OtProfile {
-    double start_ms = 0.0;          // the diagram at the starting weights and the repair of empty cells
+    double start_ms = 0.0;          // the starting diagram, the repair of empty cells, the volume fit (N8)
     double jacobian_ms = 0.0;       // Newton: assembling the pinned area Jacobian (N1)-(N4)
     double factorisation_ms = 0.0;  // Newton: ordering, analysis and numeric factorisation (CG: preconditioner)
     double linear_solve_ms = 0.0;   // Newton: solving J δ = λ − |C| with the factors (CG: the iterations)
