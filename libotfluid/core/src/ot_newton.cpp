@@ -1,9 +1,11 @@
 // Damped Newton for the OT dual (Kitagawa, Mérigot & Thibert 2019; docs/math.md, "Damped Newton").
 // A solve reads as its phases:
 //   start_without_empty_cells   the starting diagram, empty cells repaired (N7)
+//   fit_fluid_volume            a cold start with air: all weights shifted to hold the fluid volume (N8)
 //   assemble_system             J δ = λ − |C| with the area Jacobian (N1)-(N2), pinned per group (N4)-(N5)
 //   solve_system                the linear solve (NewtonLinearSolver)
-//   damped_step                 halve α until the areas stay above a floor and the ℓ2 error falls (N6)
+//   damped_step                 halve α until the areas stay above a floor and the dual rises enough (N9)-(N10)
+//                               (NewtonLineSearch::armijo) or the ℓ2 error falls (N6) (NewtonLineSearch::kmt)
 // and stops on the max relative area error.
 #include <Eigen/SparseCore>
 #include <algorithm>
@@ -20,11 +22,14 @@ namespace otfluid::detail {
 
 // The linear system of one Newton step and its solver, kept from one step (and one solve) to the next.
 struct NewtonWorkspace {
-    std::vector<Eigen::Triplet<double>> triplets;
+    std::vector<double> coupling;      // per diagram edge: its off-diagonal Jacobian entry (0: no coupling)
+    std::vector<double> diagonal;
+    std::vector<int> column_fill;
     SparseMatrix jacobian;
     Vector rhs;
     Vector step;
     std::vector<double> trial;
+    PowerDiagram candidate;        // the line search's trial diagram; its memory is reused from trial to trial
     NewtonLinearSolver linear_solver_kind = NewtonLinearSolver::cholesky;
     std::unique_ptr<LinearSolver> linear_solver;
 
@@ -51,13 +56,13 @@ int find_root(std::vector<int>& parent, int i) {
 }
 
 // The connected groups of cells (linked by edges of positive length): the root site of each site.
-std::vector<int> cell_groups(std::size_t n, const std::vector<JacobianEntry>& entries) {
+std::vector<int> cell_groups(std::size_t n, const PowerDiagram& diagram, const std::vector<double>& coupling) {
     std::vector<int> parent(n);
     std::iota(parent.begin(), parent.end(), 0);
-    for (const JacobianEntry& e : entries)
-        if (e.row < e.col && e.value != 0.0) {
-            const int a = find_root(parent, e.row);
-            const int b = find_root(parent, e.col);
+    for (std::size_t k = 0; k < diagram.edges.size(); ++k)
+        if (coupling[k] != 0.0) {
+            const int a = find_root(parent, diagram.edges[k].i);
+            const int b = find_root(parent, diagram.edges[k].j);
             if (a != b) parent[std::max(a, b)] = std::min(a, b);
         }
     for (std::size_t i = 0; i < n; ++i) parent[i] = find_root(parent, static_cast<int>(i));
@@ -174,7 +179,7 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
         for (int attempt = 0; attempt < 3 && has_empty_cell(start.diagram) && result.evaluations < solver.max_evaluations;
              ++attempt) {
             raise_empty_cells(problem, start.diagram, weights);
-            start.diagram = problem.gauged_diagram(weights, result.profile);
+            problem.gauged_diagram(weights, start.diagram, result.profile);
             ++result.evaluations;
         }
         std::vector<std::vector<double>> fallbacks{cold_start_weights(problem.targets, free_surface)};
@@ -182,7 +187,7 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
         for (auto& candidate : fallbacks) {
             if (!has_empty_cell(start.diagram) || result.evaluations >= solver.max_evaluations) break;
             weights = std::move(candidate);
-            start.diagram = problem.gauged_diagram(weights, result.profile);
+            problem.gauged_diagram(weights, start.diagram, result.profile);
             ++result.evaluations;
         }
     }
@@ -197,24 +202,101 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
     return start;
 }
 
+// (N8) The cold start with air, w_i = λ_i / π, leaves the disks mostly apart: they hold the fluid volume
+// only once the weights are a few times larger. Shifting
+// every weight by s leaves the power diagram unchanged (only the disks grow), so no cell shrinks and none
+// can empty; the fluid area F(s) grows with slope F'(s) = Σ_i L_i^arc / (2 r_i) and is concave, so Newton's
+// iteration from s = 0 rises monotonically towards F(s) = Σλ. Each step costs a diagram; it stops within
+// 1% of the volume (the finer fits measured cost more diagrams than they saved: docs/benchmarks.md).
+constexpr double volume_fit_tolerance = 1e-2;
+
+void fit_fluid_volume(const OtProblem& problem, std::vector<double>& weights, PowerDiagram& diagram, OtResult& result) {
+    const Stopwatch watch;
+    const double volume = problem.box_area() - problem.air_target;
+    const std::vector<double> base = weights;
+    double shift = 0.0;
+    for (int step = 0; step < 8 && result.evaluations < problem.solver().max_evaluations; ++step) {
+        const double fluid = diagram.fluid_area();
+        if (!(volume - fluid > volume_fit_tolerance * volume)) break;
+        double slope = 0.0;
+        for (std::size_t i = 0; i < weights.size(); ++i)
+            if (diagram.cells[i].arc_length > 0.0 && weights[i] > 0.0) slope += diagram.cells[i].arc_length / (2.0 * std::sqrt(weights[i]));
+        if (!(slope > 0.0)) break;
+        shift += (volume - fluid) / slope;
+        for (std::size_t i = 0; i < weights.size(); ++i) weights[i] = base[i] + shift;
+        problem.gauged_diagram(weights, diagram, result.profile);
+        ++result.evaluations;
+    }
+    result.profile.start_ms += watch.milliseconds();
+}
+
 // J δ = λ − |C|  (N3) at `weights`, with one weight per air-free group pinned (N4) and each pinned
-// group's mean residual projected out (N5), into workspace.jacobian and workspace.rhs.
+// group's mean residual projected out (N5), into workspace.jacobian and workspace.rhs. The entries are
+// those of area_jacobian(), summed in the same order; the matrix is written column by column straight from
+// the diagram's edges, sorted by (i, j): column c gets its rows i < c from the edges (i, c) before its
+// diagonal and its rows j > c from the edges (c, j) after it, already in order (Eigen's setFromTriplets
+// sorting them was half the assembly at N = 10⁶).
 void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std::span<const double> weights,
                      NewtonWorkspace& workspace) {
     const std::size_t n = problem.size();
-    const std::vector<JacobianEntry> entries = area_jacobian(diagram, problem.sites, weights, problem.def->free_surface);
-    const std::vector<int> group = cell_groups(n, entries);
+    const std::vector<SharedEdge>& edges = diagram.edges;
+    // ∂|C_i|/∂w_j = −ℓ_ij / (2 |y_i − y_j|) (N1), and the diagonal: their negated row sums plus the arcs (N2).
+    std::vector<double>& coupling = workspace.coupling;
+    coupling.assign(edges.size(), 0.0);
+    std::vector<double>& diagonal = workspace.diagonal;
+    diagonal.assign(n, 0.0);
+    for (std::size_t k = 0; k < edges.size(); ++k) {
+        const SharedEdge& e = edges[k];
+        const double distance = norm(problem.sites[static_cast<std::size_t>(e.j)] - problem.sites[static_cast<std::size_t>(e.i)]);
+        if (!(e.length > 0.0) || !(distance > 0.0)) continue;
+        coupling[k] = -e.length / (2.0 * distance);
+        diagonal[static_cast<std::size_t>(e.i)] -= coupling[k];
+        diagonal[static_cast<std::size_t>(e.j)] -= coupling[k];
+    }
+    if (problem.def->free_surface)
+        for (std::size_t i = 0; i < n; ++i) {
+            const double arc = diagram.cells[i].arc_length;
+            if (arc > 0.0 && weights[i] > 0.0) diagonal[i] += arc / (2.0 * std::sqrt(weights[i]));
+        }
+    const std::vector<int> group = cell_groups(n, diagram, coupling);
     const std::vector<int> pins = pinned_sites(diagram, group, problem.def->free_surface);
     std::vector<char> pinned(n, 0);
-    for (int p : pins) pinned[p] = 1;
-    std::vector<Eigen::Triplet<double>>& triplets = workspace.triplets;
-    triplets.clear();
-    triplets.reserve(entries.size());
-    for (const JacobianEntry& e : entries)
-        if (!pinned[e.row] && !pinned[e.col]) triplets.emplace_back(e.row, e.col, e.value);
-    for (int p : pins) triplets.emplace_back(p, p, 1.0);
-    workspace.jacobian.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
-    workspace.jacobian.setFromTriplets(triplets.begin(), triplets.end());
+    for (int p : pins) pinned[static_cast<std::size_t>(p)] = 1;
+    const auto kept = [&](std::size_t k) {
+        return coupling[k] != 0.0 && !pinned[static_cast<std::size_t>(edges[k].i)] && !pinned[static_cast<std::size_t>(edges[k].j)];
+    };
+
+    SparseMatrix& jacobian = workspace.jacobian;
+    std::vector<int>& fill = workspace.column_fill;
+    fill.assign(n + 1, 1);  // every column has its diagonal
+    fill[0] = 0;
+    for (std::size_t k = 0; k < edges.size(); ++k)
+        if (kept(k)) {
+            ++fill[static_cast<std::size_t>(edges[k].i) + 1];
+            ++fill[static_cast<std::size_t>(edges[k].j) + 1];
+        }
+    for (std::size_t c = 0; c < n; ++c) fill[c + 1] += fill[c];
+    jacobian = SparseMatrix(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+    jacobian.resizeNonZeros(fill[n]);
+    int* outer = jacobian.outerIndexPtr();
+    int* inner = jacobian.innerIndexPtr();
+    double* value = jacobian.valuePtr();
+    std::copy(fill.begin(), fill.end(), outer);
+    const auto put = [&](std::size_t column, int row, double v) {
+        const int at = fill[column]++;
+        inner[at] = row;
+        value[at] = v;
+    };
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        put(i, static_cast<int>(i), pinned[i] ? 1.0 : diagonal[i]);
+        for (; k < edges.size() && static_cast<std::size_t>(edges[k].i) == i; ++k)
+            if (kept(k)) {
+                put(i, edges[k].j, coupling[k]);
+                put(static_cast<std::size_t>(edges[k].j), edges[k].i, coupling[k]);
+            }
+    }
+
     workspace.rhs.resize(static_cast<Eigen::Index>(n));
     for (std::size_t i = 0; i < n; ++i)
         workspace.rhs[static_cast<Eigen::Index>(i)] = problem.targets[i] - diagram.cells[i].area;
@@ -225,23 +307,54 @@ void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std:
 // Solves the assembled system into workspace.step; false if the matrix could not be factorised or the
 // solve failed (the Jacobian is SPD after pinning, so this means non-finite or degenerate input). An
 // iterative solver may stop at a relative residual of min(1e-4, error) (linear_solver.cpp).
-bool solve_system(NewtonLinearSolver kind, double error, NewtonWorkspace& workspace, OtProfile& profile) {
-    LinearSolver& solver = workspace.solver_for(kind);
-    return solver.factorise(workspace.jacobian, profile) &&
-           solver.solve(workspace.rhs, std::min(1e-4, error), workspace.step, profile);
+bool solve_system(const OtProblem& problem, double error, NewtonWorkspace& workspace, OtProfile& profile) {
+    LinearSolver& solver = workspace.solver_for(problem.solver().linear_solver);
+    solver.set_geometry(problem.sites);
+    const bool solved = solver.factorise(workspace.jacobian, profile) &&
+                        solver.solve(workspace.rhs, std::min(1e-4, error), workspace.step, profile);
+    solver.release();  // the line search's diagrams need the memory more than the factor does
+    return solved;
 }
 
 enum class Damping { accepted, out_of_evaluations, no_acceptable_step };
 
-// Damping (KMT, (N6)): halve α until the smallest area stays above `area_floor` and the relative ℓ2 error
-// decreases by (1 − α/2). The search starts at twice the last accepted α rather than at 1: far from the
-// solution it saves the halvings that every step would repeat, near it α is back to 1 after a few steps.
+// The dual's directional derivative along the step, Σ_i (λ_i − |C_i|) δ_i (T3).
+double directional_derivative(const OtProblem& problem, const PowerDiagram& diagram, const Vector& step) {
+    double slope = 0.0;
+    for (std::size_t i = 0; i < problem.size(); ++i)
+        slope += (problem.targets[i] - diagram.cells[i].area) * step[static_cast<Eigen::Index>(i)];
+    return slope;
+}
+
+// Armijo's condition on the concave dual (N9): g(w + αδ) ≥ g(w) + c α gᵀδ, c = 1e-4. Once the promised rise
+// is below 1e-8 of g itself, rounding in g's sum would decide it; the same condition is then tested on the
+// slope at the trial point, which has no cancellation (N10, Hager & Zhang's approximate Armijo condition):
+// ∇g(w + αδ)ᵀδ ≥ −(1 − 2c) ∇g(w)ᵀδ.
+bool sufficient_increase(const OtProblem& problem, const PowerDiagram& candidate, std::span<const double> trial,
+                         double current_dual, double slope, double alpha, const Vector& step) {
+    constexpr double c = 1e-4;
+    if (alpha * slope > 1e-8 * std::abs(current_dual))
+        return problem.dual(candidate, trial) - current_dual >= c * alpha * slope;
+    return directional_derivative(problem, candidate, step) >= -(1.0 - 2.0 * c) * slope;
+}
+
+
+
+// Damping: halve α until the smallest area stays above `area_floor` (ε0 of (N6)) and the step makes
+// progress: Armijo's condition on the dual (N9)-(N10), or KMT's decrease of the relative ℓ2 error by
+// (1 − α/2) (N6). Either way every accepted step keeps every cell above ε0 > 0: none is ever empty. The
+// search starts at twice the last accepted α rather than at 1: far from the solution it saves the halvings
+// that every step would repeat, near it α is back to 1 after a few steps.
 // On acceptance `weights`, `diagram`, `error` and `alpha` describe the new iterate.
 Damping damped_step(const OtProblem& problem, double area_floor, NewtonWorkspace& workspace, std::vector<double>& weights,
                     PowerDiagram& diagram, double& error, double& alpha, OtResult& result) {
     const Stopwatch watch;
     const std::size_t n = problem.size();
     const double current_l2 = relative_l2_error(problem, diagram);
+    const bool armijo = problem.solver().line_search == NewtonLineSearch::armijo;
+    const double current_dual = problem.dual(diagram, weights);
+    // δ solves J δ = λ − |C| with J positive definite: the slope is positive up to rounding (N9).
+    const double slope = std::max(0.0, directional_derivative(problem, diagram, workspace.step));
     std::vector<double>& trial = workspace.trial;
     trial.resize(n);
     Damping outcome = Damping::no_acceptable_step;
@@ -252,12 +365,15 @@ Damping damped_step(const OtProblem& problem, double area_floor, NewtonWorkspace
             break;
         }
         for (std::size_t i = 0; i < n; ++i) trial[i] = weights[i] + trial_alpha * workspace.step[static_cast<Eigen::Index>(i)];
-        PowerDiagram candidate = problem.gauged_diagram(trial, result.profile);
+        PowerDiagram& candidate = workspace.candidate;
+        problem.gauged_diagram(trial, candidate, result.profile);
         ++result.evaluations;
-        if (problem.smallest_area(candidate) >= area_floor &&
-            relative_l2_error(problem, candidate) <= (1.0 - 0.5 * trial_alpha) * current_l2) {
+        const bool progress =
+            armijo ? sufficient_increase(problem, candidate, trial, current_dual, slope, trial_alpha, workspace.step)
+                   : relative_l2_error(problem, candidate) <= (1.0 - 0.5 * trial_alpha) * current_l2;
+        if (problem.smallest_area(candidate) >= area_floor && progress) {
             weights.swap(trial);
-            diagram = std::move(candidate);
+            std::swap(diagram, candidate);
             error = problem.error(diagram);
             alpha = trial_alpha;
             outcome = Damping::accepted;
@@ -274,6 +390,8 @@ Damping damped_step(const OtProblem& problem, double area_floor, NewtonWorkspace
 OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, NewtonWorkspace& workspace) {
     const SolverDef& solver = problem.solver();
     OtResult result;
+    // Cells of another solve's diagram may carry boundaries this one does not keep (OtProblem::diagram).
+    workspace.candidate.cells.clear();
     Start start = start_without_empty_cells(problem, weights, result);
     PowerDiagram diagram = std::move(start.diagram);
     double error = problem.error(diagram);
@@ -286,6 +404,10 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, New
         return std::move(result);
     };
     if (!start.ok) return finish(OtStatus::failed, result.reason);
+    if (problem.cold_start && problem.def->free_surface) {
+        fit_fluid_volume(problem, weights, diagram, result);
+        error = problem.error(diagram);
+    }
 
     result.error_history.push_back(error);
     // ε0 of (N6): no accepted step may shrink a cell (or the air) below this.
@@ -296,7 +418,7 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, New
         Stopwatch watch;
         assemble_system(problem, diagram, weights, workspace);
         result.profile.jacobian_ms += watch.milliseconds();
-        if (!solve_system(solver.linear_solver, error, workspace, result.profile))
+        if (!solve_system(problem, error, workspace, result.profile))
             return finish(OtStatus::singular, "the area Jacobian could not be factorised or solved");
         const Damping damping = damped_step(problem, area_floor, workspace, weights, diagram, error, alpha, result);
         if (damping == Damping::out_of_evaluations) break;
