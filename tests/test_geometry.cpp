@@ -7,7 +7,8 @@
 //   - arc length: the fraction of M equally spaced points of the circle inside the polygon, × 2πr. Each arc
 //     inside the polygon is one interval of angles, so the error is at most (number of arcs) · 2πr / M.
 //   - edge length: the fraction of M equally spaced points of the edge inside the disk, × the edge length;
-//     the part inside is one interval, so the error is at most the edge length / M.
+//     the part inside is one interval, so the error is at most the edge length / M. The part's midpoint is
+//     the mean of those points, and the arcs' ∫ n ds the sum of the circle's sample directions inside.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -144,6 +145,35 @@ double sampled_arc_length(std::span<const Vec2> polygon, Vec2 c, double r, doubl
     return 2.0 * pi * r * inside / samples;
 }
 
+// ∫ n ds over the arcs (the outward normal of the circle where it lies in the polygon), sampled as the arc
+// length is; `bound` receives the error bound per component.
+Vec2 sampled_arc_normal(std::span<const Vec2> polygon, Vec2 c, double r, double& bound) {
+    constexpr int samples = 200000;
+    Vec2 sum;
+    for (int k = 0; k < samples; ++k) {
+        const double t = 2.0 * pi * (k + 0.5) / samples;
+        const Vec2 u{std::cos(t), std::sin(t)};
+        if (in_polygon(polygon, c + r * u)) sum += u;
+    }
+    bound = 2.0 * static_cast<double>(polygon.size()) * 2.0 * pi * r / samples;
+    return (2.0 * pi * r / samples) * sum;
+}
+
+// The midpoint of the part of edge k inside the disk, as the mean of the edge's sample points inside it.
+Vec2 sampled_edge_midpoint(std::span<const Vec2> polygon, std::size_t k, Vec2 c, double r, double& bound,
+                           int samples = 100000) {
+    const Vec2 p = polygon[k];
+    const Vec2 q = polygon[(k + 1) % polygon.size()];
+    Vec2 sum;
+    int inside = 0;
+    for (int s = 0; s < samples; ++s) {
+        const Vec2 x = p + ((s + 0.5) / samples) * (q - p);
+        if (otfluid::squared_norm(x - c) <= r * r) sum += x, ++inside;
+    }
+    bound = otfluid::norm(q - p) / samples;
+    return inside > 0 ? sum / inside : Vec2{};
+}
+
 // Length of edge k inside the (closed) disk by sampling the edge; `bound` receives the error bound.
 double sampled_edge_length(std::span<const Vec2> polygon, std::size_t k, Vec2 c, double r, double& bound,
                            int samples = 100000) {
@@ -232,7 +262,15 @@ void check_against_quadrature(std::span<const Vec2> polygon, Vec2 c, double r, d
         INFO("edge " << k);
         const double length = sampled_edge_length(polygon, k, c, r, bound);
         CHECK_THAT(d.edge_length[k], WithinAbs(length, bound + 1e-12 * scale));
+        if (length > 10.0 * bound) {
+            const Vec2 midpoint = sampled_edge_midpoint(polygon, k, c, r, bound);
+            CHECK_THAT(d.edge_midpoint[k].x, WithinAbs(midpoint.x, bound + 1e-12 * scale));
+            CHECK_THAT(d.edge_midpoint[k].y, WithinAbs(midpoint.y, bound + 1e-12 * scale));
+        }
     }
+    const Vec2 normal = sampled_arc_normal(polygon, c, r, bound);
+    CHECK_THAT(d.arc_normal.x, WithinAbs(normal.x, bound + 1e-12 * scale));
+    CHECK_THAT(d.arc_normal.y, WithinAbs(normal.y, bound + 1e-12 * scale));
     check_boundary_loop(d, polygon, c, r, scale);
 }
 

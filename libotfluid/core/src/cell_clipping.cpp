@@ -72,8 +72,8 @@ CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight,
     if (polygon.empty()) return result;
     const std::size_t n = polygon.vertices.size();
 
-    auto add_shared = [&](int label, double length) {
-        if (label >= 0) result.shared.emplace_back(label, length);
+    auto add_shared = [&](int label, double length, Vec2 midpoint) {
+        if (label >= 0) result.shared.push_back({label, length, midpoint});
     };
 
     if (!air_weight) {
@@ -83,7 +83,9 @@ CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight,
         cell.first_moment = m.first_moment;
         cell.second_moment = m.second_moment;
         for (std::size_t k = 0; k < n; ++k) {
-            add_shared(polygon.labels[k], norm(polygon.vertices[(k + 1) % n] - polygon.vertices[k]));
+            const Vec2 a = polygon.vertices[k];
+            const Vec2 b = polygon.vertices[(k + 1) % n];
+            add_shared(polygon.labels[k], norm(b - a), 0.5 * (a + b));
             if (keep_boundary) cell.boundary.push_back({polygon.vertices[k], polygon.labels[k]});
         }
     } else {
@@ -95,8 +97,10 @@ CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight,
         cell.first_moment = clipped.moments.first_moment;
         cell.second_moment = clipped.moments.second_moment;
         cell.arc_length = clipped.arc_length;
+        cell.arc_normal = clipped.arc_normal;
         for (std::size_t k = 0; k < n; ++k)
-            if (clipped.edge_length[k] > 0.0) add_shared(polygon.labels[k], clipped.edge_length[k]);
+            if (clipped.edge_length[k] > 0.0)
+                add_shared(polygon.labels[k], clipped.edge_length[k], clipped.edge_midpoint[k]);
         if (keep_boundary)
             for (const BoundaryPiece& piece : clipped.boundary)
                 cell.boundary.push_back(
@@ -104,14 +108,21 @@ CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight,
     }
     cell.centroid = cell.first_moment / cell.area;
     // A convex cell meets each neighbour along one edge, but clipping can split a bisector edge at a
-    // vertex of zero length; merge by neighbour so each pair appears once.
-    std::sort(result.shared.begin(), result.shared.end());
+    // vertex of zero length; merge by neighbour so each pair appears once (the midpoint of the merged
+    // pieces is their length-weighted mean: both lie on the same bisector).
+    std::stable_sort(result.shared.begin(), result.shared.end(),
+                     [](const SharedPiece& a, const SharedPiece& b) { return a.neighbour < b.neighbour; });
     std::size_t out = 0;
     for (std::size_t k = 0; k < result.shared.size(); ++k) {
-        if (out > 0 && result.shared[out - 1].first == result.shared[k].first)
-            result.shared[out - 1].second += result.shared[k].second;
-        else
-            result.shared[out++] = result.shared[k];
+        const SharedPiece& piece = result.shared[k];
+        if (out > 0 && result.shared[out - 1].neighbour == piece.neighbour) {
+            SharedPiece& merged = result.shared[out - 1];
+            const double length = merged.length + piece.length;
+            if (length > 0.0) merged.midpoint = (merged.length / length) * merged.midpoint + (piece.length / length) * piece.midpoint;
+            merged.length = length;
+        } else {
+            result.shared[out++] = piece;
+        }
     }
     result.shared.resize(out);
     return result;
@@ -126,8 +137,9 @@ PowerDiagram assemble_diagram(std::vector<CellResult>& results, const Box& box) 
     diagram.edges.reserve(edge_count / 2 + 1);
     for (std::size_t i = 0; i < results.size(); ++i) {
         diagram.cells[i] = std::move(results[i].cell);
-        for (const auto& [j, length] : results[i].shared)
-            if (j > static_cast<int>(i)) diagram.edges.push_back({static_cast<int>(i), j, length});
+        for (const SharedPiece& piece : results[i].shared)
+            if (piece.neighbour > static_cast<int>(i))
+                diagram.edges.push_back({static_cast<int>(i), piece.neighbour, piece.length, piece.midpoint});
     }
     return diagram;
 }

@@ -34,10 +34,17 @@ void reset_to_box(LabelledPolygon& polygon, const Box& box);
 void clip_by_bisector(LabelledPolygon& polygon, LabelledPolygon& scratch, Vec2 site_i, double weight_i, Vec2 site_j,
                       double weight_j, int j);
 
+// One edge a cell shares with a neighbour, seen from the cell.
+struct SharedPiece {
+    int neighbour = 0;
+    double length = 0.0;
+    Vec2 midpoint;
+};
+
 // Everything one site contributes to the diagram.
 struct CellResult {
     Cell cell;
-    std::vector<std::pair<int, double>> shared;  // (neighbour, shared edge length), neighbour ascending
+    std::vector<SharedPiece> shared;  // neighbour ascending
 };
 
 // Turns a clipped polygon into the cell: clipped by the disk of radius sqrt(max(w_i − air_weight, 0))

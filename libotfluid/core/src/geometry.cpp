@@ -98,8 +98,10 @@ void detail::intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 centre, 
     const std::size_t n = polygon.size();
     out.moments = Moments{};
     out.arc_length = 0.0;
+    out.arc_normal = Vec2{};
     out.boundary.clear();
     out.edge_length.assign(n, 0.0);
+    out.edge_midpoint.assign(n, Vec2{});
     if (n < 3 || !(radius > 0.0)) return;
 
     // Scratch kept per thread: this runs once per cell per diagram, and allocation showed in profiles.
@@ -120,6 +122,7 @@ void detail::intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 centre, 
         for (std::size_t k = 0; k < n; ++k) {
             add_triangle(m, u[k], u[(k + 1) % n]);
             out.edge_length[k] = norm(u[(k + 1) % n] - u[k]);
+            out.edge_midpoint[k] = 0.5 * (polygon[k] + polygon[(k + 1) % n]);
             out.boundary.push_back({polygon[k], static_cast<int>(k)});
         }
         m.first_moment += m.area * centre;
@@ -218,13 +221,17 @@ void detail::intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 centre, 
     for (const Segment& s : segments) {
         add_triangle(m, s.a, s.b);
         out.edge_length[s.edge] = norm(s.b - s.a);
+        out.edge_midpoint[s.edge] = 0.5 * (s.a + s.b) + centre;
         out.boundary.push_back({s.a + centre, static_cast<int>(s.edge)});
         // Crossings were recorded per segment in order (entry then exit); find this segment's exit.
         while (next_crossing < c && crossings[next_crossing].entry) ++next_crossing;
         if (s.ends_in_exit && next_crossing < c) {
             const double span = std::max(gap[next_crossing], 0.0);
-            add_sector(m, radius, crossings[next_crossing].angle, span);
+            const double a = crossings[next_crossing].angle;
+            add_sector(m, radius, a, span);
             out.arc_length += radius * span;
+            // ∫ n ds = r ∫ (cos θ, sin θ) dθ over the arc (G8)
+            out.arc_normal += radius * Vec2{std::sin(a + span) - std::sin(a), std::cos(a) - std::cos(a + span)};
             // An arc of zero span (a vertex on the circle) is no piece of the boundary.
             if (span > 0.0) out.boundary.push_back({s.b + centre, arc_piece});
             ++next_crossing;

@@ -69,7 +69,9 @@ struct BoundaryPiece {
 struct DiskIntersection {
     Moments moments;                    // second moment about the disk's centre
     double arc_length = 0.0;            // length of the circular part of the boundary
+    Vec2 arc_normal;                    // ∫ over the arcs of the outward unit normal (docs/math.md, (G8))
     std::vector<double> edge_length;    // per polygon edge: the length of its part inside the disk
+    std::vector<Vec2> edge_midpoint;    // per polygon edge: the midpoint of that part (absolute coordinates)
     std::vector<BoundaryPiece> boundary;  // empty when the intersection has no area
 };
 

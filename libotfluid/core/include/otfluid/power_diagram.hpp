@@ -38,16 +38,19 @@ struct Cell {
     Vec2 centroid;                // first_moment / area; the site itself when the cell is empty
     double second_moment = 0.0;   // ∫_C |x − y_i|² dx, about the cell's own site
     double arc_length = 0.0;      // length of the free-surface (disk) part of the boundary
+    Vec2 arc_normal;              // ∫ of the outward unit normal over that part: how the area grows as the
+                                  // disk moves with its site (docs/math.md, (G8), (S4))
     std::vector<CellVertex> boundary;  // counter-clockwise; filled only when DiagramDef::keep_boundaries
 
     bool empty() const { return area <= 0.0; }
 };
 
-// Two neighbouring cells, i < j, and the length of their common edge after box and disk clipping.
+// Two neighbouring cells, i < j, and their common edge after box and disk clipping: its length and midpoint.
 struct SharedEdge {
     int i = 0;
     int j = 0;
     double length = 0.0;
+    Vec2 midpoint;
 };
 
 struct DiagramDef {
