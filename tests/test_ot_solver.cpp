@@ -144,6 +144,100 @@ TEST_CASE("the area Jacobian matches finite differences of the areas", "[ot][new
     }
 }
 
+TEST_CASE("the area change of site moves matches finite differences of the areas", "[ot][predictor]") {
+    for (const bool air : {false, true}) {
+        DYNAMIC_SECTION((air ? "with air" : "without air")) {
+            const std::size_t n = 50;
+            const auto sites = random_sites(n, 41);
+            test::Random random(42);
+            std::vector<double> weights(n);
+            // As for the weight Jacobian: with air, some disks cut by neighbours, some by the box, some whole.
+            for (double& w : weights) w = random.uniform(air ? 0.15 : 0.0, air ? 0.5 : 1.0) / static_cast<double>(n);
+            DiagramDef d;
+            if (air) d.air_weight = 0.0;
+            const PowerDiagram diagram = compute_power_diagram(sites, weights, d);
+            std::size_t arcs = 0;
+            for (const Cell& c : diagram.cells) arcs += c.arc_length > 0.0;
+            if (air) CHECK(arcs > n / 2);
+            // One site moved at a time, along x and along y (a column of ∂|C|/∂y), then all sites at once.
+            std::vector<std::vector<Vec2>> directions;
+            for (std::size_t j = 0; j < n; j += 3)
+                for (const Vec2 axis : {Vec2{1.0, 0.0}, Vec2{0.0, 1.0}}) {
+                    std::vector<Vec2> moves(n);
+                    moves[j] = axis;
+                    directions.push_back(moves);
+                }
+            std::vector<Vec2> all(n);
+            for (Vec2& m : all) m = {random.uniform(-1.0, 1.0), random.uniform(-1.0, 1.0)};
+            directions.push_back(all);
+            const double h = 1e-7;
+            for (const std::vector<Vec2>& moves : directions) {
+                const std::vector<double> analytic = area_change_of_moves(diagram, sites, moves);
+                auto up = sites, down = sites;
+                for (std::size_t i = 0; i < n; ++i) {
+                    up[i] += h * moves[i];
+                    down[i] -= h * moves[i];
+                }
+                const PowerDiagram du = compute_power_diagram(up, weights, d);
+                const PowerDiagram dd = compute_power_diagram(down, weights, d);
+                double total = 0.0;
+                for (std::size_t i = 0; i < n; ++i) {
+                    const double fd = (du.cells[i].area - dd.cells[i].area) / (2.0 * h);
+                    CHECK_THAT(fd, Catch::Matchers::WithinAbs(analytic[i], 1e-6 * (1.0 + std::abs(analytic[i]))));
+                    total += analytic[i];
+                }
+                // Without air the cells tile the box whatever the sites do: the changes sum to zero.
+                if (!air) CHECK_THAT(total, Catch::Matchers::WithinAbs(0.0, 1e-12));
+            }
+        }
+    }
+}
+
+TEST_CASE("the weight predictor's area error is second order in the move, the previous weights' first order",
+          "[ot][predictor]") {
+    for (const bool air : {false, true}) {
+        DYNAMIC_SECTION((air ? "with air" : "without air")) {
+            const std::size_t n = 400;
+            const auto sites = test::jittered_grid(20, 51);
+            const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
+            const OtDef def = make_def(OtMethod::newton, air, 1e-12);
+            OtSolver solver;
+            const OtResult solved = solver.solve(sites, targets, def);
+            REQUIRE(solved.converged());
+            // A smooth shear and squeeze, up to a twentieth of a cell size at scale 1: what a fluid does in a step.
+            std::vector<Vec2> field(n);
+            const double cell = std::sqrt(1.0 / static_cast<double>(n));
+            for (std::size_t i = 0; i < n; ++i)
+                field[i] = 0.05 * cell * Vec2{std::sin(3.0 * sites[i].y), std::cos(2.0 * sites[i].x) * sites[i].y};
+            DiagramDef d;
+            if (air) d.air_weight = 0.0;
+            const auto errors_at = [&](double scale) {
+                std::vector<Vec2> moved = sites, moves(n);
+                for (std::size_t i = 0; i < n; ++i) {
+                    moves[i] = scale * field[i];
+                    moved[i] += moves[i];
+                }
+                const WeightPrediction p = solver.predict_weights(solved, sites, moves, targets, def);
+                REQUIRE(p.solved);
+                const double predicted = max_relative_area_error(compute_power_diagram(moved, p.weights, d), targets, air);
+                const double previous = max_relative_area_error(compute_power_diagram(moved, solved.weights, d), targets, air);
+                return std::pair{predicted, previous};
+            };
+            const auto [predicted_1, previous_1] = errors_at(1.0);
+            const auto [predicted_2, previous_2] = errors_at(0.5);
+            const auto [predicted_4, previous_4] = errors_at(0.25);
+            INFO("predicted " << predicted_1 << " " << predicted_2 << " " << predicted_4 << "; previous " << previous_1
+                              << " " << previous_2 << " " << previous_4);
+            // Halving the move quarters the predicted error and halves the previous weights' error.
+            CHECK(predicted_1 / predicted_2 > 3.0);
+            CHECK(predicted_2 / predicted_4 > 3.0);
+            CHECK(previous_1 / previous_2 > 1.7);
+            CHECK(previous_1 / previous_2 < 2.3);
+            CHECK(predicted_1 < 0.25 * previous_1);
+        }
+    }
+}
+
 TEST_CASE("L-BFGS converges to 1e-6 on random sites, with and without air, both backends", "[ot][lbfgs]") {
     for (const std::size_t n : {100, 1000, 5000}) {
         for (const bool air : {false, true}) {

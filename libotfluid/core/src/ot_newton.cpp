@@ -198,9 +198,10 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
 }
 
 // J δ = λ − |C|  (N3) at `weights`, with one weight per air-free group pinned (N4) and each pinned
-// group's mean residual projected out (N5), into workspace.jacobian and workspace.rhs.
+// group's mean residual projected out (N5), into workspace.jacobian and workspace.rhs. The predictor
+// (S4) subtracts the first-order area change of the site moves, `area_shift`, from the right-hand side.
 void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std::span<const double> weights,
-                     NewtonWorkspace& workspace) {
+                     NewtonWorkspace& workspace, std::span<const double> area_shift = {}) {
     const std::size_t n = problem.size();
     const std::vector<JacobianEntry> entries = area_jacobian(diagram, problem.sites, weights, problem.def->free_surface);
     const std::vector<int> group = cell_groups(n, entries);
@@ -217,7 +218,8 @@ void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std:
     workspace.jacobian.setFromTriplets(triplets.begin(), triplets.end());
     workspace.rhs.resize(static_cast<Eigen::Index>(n));
     for (std::size_t i = 0; i < n; ++i)
-        workspace.rhs[static_cast<Eigen::Index>(i)] = problem.targets[i] - diagram.cells[i].area;
+        workspace.rhs[static_cast<Eigen::Index>(i)] =
+            problem.targets[i] - diagram.cells[i].area - (area_shift.empty() ? 0.0 : area_shift[i]);
     project_group_means(workspace.rhs, group, pins);
     for (int p : pins) workspace.rhs[p] = 0.0;
 }
@@ -270,6 +272,17 @@ Damping damped_step(const OtProblem& problem, double area_floor, NewtonWorkspace
 }
 
 }  // namespace
+
+bool solve_predictor_system(const OtProblem& problem, const PowerDiagram& diagram, std::span<const double> weights,
+                            std::span<const double> area_shift, NewtonWorkspace& workspace, std::vector<double>& step,
+                            OtProfile& profile) {
+    const Stopwatch watch;
+    assemble_system(problem, diagram, weights, workspace, area_shift);
+    profile.jacobian_ms += watch.milliseconds();
+    if (!solve_system(problem.solver().linear_solver, problem.solver().tolerance, workspace, profile)) return false;
+    step.assign(workspace.step.data(), workspace.step.data() + workspace.step.size());
+    return true;
+}
 
 OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, NewtonWorkspace& workspace) {
     const SolverDef& solver = problem.solver();

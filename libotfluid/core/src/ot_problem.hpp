@@ -45,6 +45,15 @@ using NewtonWorkspacePtr = std::unique_ptr<NewtonWorkspace, NewtonWorkspaceDelet
 NewtonWorkspacePtr make_newton_workspace();
 
 OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights);
+// OtSolver::predict_weights for a validated problem at the sites before the move (ot_predictor.cpp).
+WeightPrediction predict_weights(const OtProblem& problem, const OtResult& previous, std::span<const Vec2> moves,
+                                 NewtonWorkspace& workspace);
+// The predictor's linear solve (docs/math.md, (S4)): J(w) δ = λ − |C| − area_shift at `diagram`, pinned and
+// projected as Newton's system (N3)-(N5), with the workspace's linear solver. False if J could not be
+// factorised or the solve failed; the time goes to profile's jacobian, factorisation and linear-solve phases.
+bool solve_predictor_system(const OtProblem& problem, const PowerDiagram& diagram, std::span<const double> weights,
+                            std::span<const double> area_shift, NewtonWorkspace& workspace, std::vector<double>& step,
+                            OtProfile& profile);
 OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, NewtonWorkspace& workspace);
 
 // Milliseconds on a steady clock, for the phases of OtProfile.

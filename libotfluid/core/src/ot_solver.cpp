@@ -135,6 +135,17 @@ OtResult OtSolver::solve(std::span<const Vec2> sites, std::span<const double> ta
     return result;
 }
 
+WeightPrediction OtSolver::predict_weights(const OtResult& previous, std::span<const Vec2> sites,
+                                           std::span<const Vec2> moves, std::span<const double> target_areas,
+                                           const OtDef& def) {
+    if (previous.weights.size() != sites.size() || previous.diagram.cells.size() != sites.size())
+        throw Error("weight prediction: the previous solve has " + count_text(static_cast<long>(previous.weights.size()), "weight") +
+                    " and " + count_text(static_cast<long>(previous.diagram.cells.size()), "cell") + " for " +
+                    count_text(static_cast<long>(sites.size()), "site"));
+    const detail::OtProblem problem = detail::make_problem(sites, target_areas, def, previous.weights);
+    return detail::predict_weights(problem, previous, moves, *workspace_->newton);
+}
+
 OtResult solve_ot(std::span<const Vec2> sites, std::span<const double> target_areas, const OtDef& def,
                   std::span<const double> initial_weights) {
     return OtSolver().solve(sites, target_areas, def, initial_weights);

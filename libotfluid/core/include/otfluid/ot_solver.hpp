@@ -79,6 +79,19 @@ struct OtProfile {
     double diagram_ms = 0.0;        // of the above, the time spent building power diagrams
     double total_ms = 0.0;
     int rejected_steps = 0;         // Newton: line-search trials that were not accepted
+
+    // Field by field: the profile of several solves (a time step's sub-steps).
+    OtProfile& operator+=(const OtProfile& other) {
+        start_ms += other.start_ms;
+        jacobian_ms += other.jacobian_ms;
+        factorisation_ms += other.factorisation_ms;
+        linear_solve_ms += other.linear_solve_ms;
+        line_search_ms += other.line_search_ms;
+        diagram_ms += other.diagram_ms;
+        total_ms += other.total_ms;
+        rejected_steps += other.rejected_steps;
+        return *this;
+    }
 };
 
 struct [[nodiscard]] OtResult {
@@ -97,6 +110,14 @@ struct [[nodiscard]] OtResult {
     bool converged() const { return status == OtStatus::converged; }
 };
 
+// Starting weights for a solve at moved sites, predicted from the solve before the move
+// (OtSolver::predict_weights).
+struct WeightPrediction {
+    std::vector<double> weights;          // in the solver's gauge
+    bool solved = false;                  // false: the linear system failed, and weights are the previous ones
+    OtProfile profile;                    // jacobian_ms, factorisation_ms, linear_solve_ms and total_ms
+};
+
 // A reusable solver: the same results as solve_ot, with scratch memory kept from one solve to the next
 // (the stepper solves thousands of times). Not thread-safe; one per thread.
 class OtSolver {
@@ -109,6 +130,14 @@ public:
     // As solve_ot below.
     OtResult solve(std::span<const Vec2> sites, std::span<const double> target_areas, const OtDef& def,
                    std::span<const double> initial_weights = {});
+
+    // The first-order weight predictor (docs/math.md, (S4)). `previous` is a solve of this problem at
+    // `sites`, which then move by `moves`. Returns w + δ with J(w) δ = λ − |C| − (∂|C|/∂y)·moves at
+    // previous.diagram (the Jacobian of (N1)-(N5), solved by def.solver.linear_solver), so that the cells
+    // at the moved sites miss their targets by O(|moves|²) (by O(|moves|) with the previous weights).
+    // Builds no diagram. Throws otfluid::Error when the sizes differ.
+    WeightPrediction predict_weights(const OtResult& previous, std::span<const Vec2> sites, std::span<const Vec2> moves,
+                                     std::span<const double> target_areas, const OtDef& def);
 
 private:
     struct Workspace;
@@ -139,6 +168,12 @@ struct DualEvaluation {
 };
 [[nodiscard]] DualEvaluation evaluate_dual(std::span<const Vec2> sites, std::span<const double> target_areas,
                                            std::span<const double> weights, const OtDef& def);
+
+// The first-order change of every cell's area when the sites move by `moves` at fixed weights
+// (docs/math.md, (S4)): Σ_j (∂|C_i|/∂y_j)·moves_j, from the shared edges (their lengths and midpoints) and,
+// with a free surface, the arcs (Cell::arc_normal). `diagram` must be the one at `sites`.
+[[nodiscard]] std::vector<double> area_change_of_moves(const PowerDiagram& diagram, std::span<const Vec2> sites,
+                                                       std::span<const Vec2> moves);
 
 // The Jacobian of the cell areas with respect to the weights (eq. (N1)-(N2)), as (row, col, value)
 // entries: off-diagonal −ℓ_ij / (2|y_i − y_j|), diagonal their negated row sum plus L_i^arc / (2 r_i),
