@@ -345,9 +345,9 @@ TEST_CASE("otfluid-run: a short run writes metrics, frames, the animation, dumps
 
     const Metrics metrics = read_metrics(out / "metrics.csv");
     CHECK(metrics.columns ==
-          std::vector<std::string>{"step", "time", "solver", "diagram_evaluations", "max_relative_area_error",
+          std::vector<std::string>{"step", "time", "solver", "diagram_evaluations", "substeps", "max_relative_area_error",
                                    "fluid_volume", "kinetic_energy", "potential_energy", "spring_energy", "total_energy",
-                                   "com_x", "com_y", "solve_ms", "integrate_ms", "walls_ms", "output_ms",
+                                   "com_x", "com_y", "solve_ms", "integrate_ms", "walls_ms", "predict_ms", "output_ms",
                                    "solve_start_ms", "solve_jacobian_ms", "solve_factorisation_ms",
                                    "solve_linear_solve_ms", "solve_line_search_ms", "solve_diagram_ms"});
     REQUIRE(metrics.rows.size() == 4);

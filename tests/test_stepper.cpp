@@ -47,6 +47,70 @@ TEST_CASE("a lone particle falls freely: symplectic Euler in closed form", "[ste
     }
 }
 
+TEST_CASE("sub-steps keep the free fall in closed form, and equal the steps of dt / m", "[stepper][substeps]") {
+    // Gravity (0, −1), v0 = −2: a step of 0.01 moves 0.20 … 0.22 cell sizes (sqrt(0.01) = 0.1) over the 20
+    // steps, so max_cfl = 0.06 splits every step into m = ceil(0.20 / 0.06) = ceil(0.22 / 0.06) = 4 sub-steps.
+    const double dt = 0.01, g = 1.0, y0 = 0.8, v0 = -2.0;
+    const auto make = [&](double step, double max_cfl) {
+        StepperDef def;
+        def.dt = step;
+        def.gravity = {0.0, -g};
+        def.max_cfl = max_cfl;
+        def.target_areas = {0.01};
+        def.free_surface = true;
+        def.solver.tolerance = 1e-12;
+        State state;
+        state.positions = {{0.5, y0}};
+        state.velocities = {{0.0, v0}};
+        return Stepper(def, state);
+    };
+    Stepper split = make(dt, 0.06);
+    Stepper fine = make(dt / 4.0, 0.0);
+    for (int k = 1; k <= 20; ++k) {
+        const StepReport r = split.step();
+        REQUIRE(r.ok());
+        CHECK(r.profile.substeps == 4);
+        CHECK(r.profile.evaluations >= 4);
+        for (int s = 0; s < 4; ++s) REQUIRE(fine.step().ok());
+        // K = 4k sub-steps of h: v = v0 − g h K,  y = y0 + v0 h K − g h² K(K+1)/2
+        const double h = dt / 4.0;
+        const double K = 4.0 * k;
+        CHECK_THAT(split.state().velocities[0].y, WithinAbs(v0 - g * h * K, 1e-12));
+        CHECK_THAT(split.state().positions[0].y, WithinAbs(y0 + v0 * h * K - g * h * h * K * (K + 1.0) / 2.0, 1e-12));
+        CHECK(split.state().positions[0] == fine.state().positions[0]);
+        CHECK(split.state().velocities[0] == fine.state().velocities[0]);
+        CHECK(split.state().step == k);
+        CHECK_THAT(split.state().time, WithinAbs(k * dt, 1e-15));
+    }
+    // Without the limit the same step is one solve.
+    Stepper whole = make(dt, 0.0);
+    CHECK(whole.step().profile.substeps == 1);
+}
+
+TEST_CASE("the predicted warm start begins a free-falling drop's solves closer to the targets", "[stepper][predictor]") {
+    const std::vector<std::string> small{"fluid.0.particles=300"};
+    const Simulation sim = make_simulation(preset_scene("drop", small));
+    double start_error[2] = {0.0, 0.0};
+    int evaluations[2] = {0, 0};
+    for (const WarmStart warm : {WarmStart::previous, WarmStart::predicted}) {
+        StepperDef def = sim.stepper;
+        def.warm_start = warm;
+        Stepper s(def, sim.state);
+        const int which = warm == WarmStart::predicted;
+        // The first 40 steps of the fall: the drop moves up to half a cell per step, without touching the floor.
+        for (int k = 0; k < 40; ++k) {
+            const StepReport r = s.step();
+            REQUIRE(r.ok());
+            REQUIRE_FALSE(s.solve().start_had_empty_cells);
+            start_error[which] += s.solve().error_history.front();
+            evaluations[which] += r.profile.evaluations;
+        }
+    }
+    INFO("mean start error: previous " << start_error[0] / 40 << ", predicted " << start_error[1] / 40);
+    CHECK(start_error[1] < 0.25 * start_error[0]);
+    CHECK(evaluations[1] <= evaluations[0]);
+}
+
 TEST_CASE("walls mirror the position and reverse the normal velocity times the restitution", "[stepper]") {
     const double dt = 0.01;
     // Heading down fast enough to cross the floor in one step.
@@ -127,18 +191,25 @@ TEST_CASE("a step far above the stability limit fails with a reason and keeps a 
 
 TEST_CASE("the same run gives bitwise the same state with 1 and 2 threads", "[stepper]") {
     // 5000 particles: above the size where the diagram runs its parallel loop.
-    const std::vector<std::string> large{"fluid.0.particles=5000", "initial.relax_iterations=2"};
+    // max_cfl 0.05: the first steps split into sub-steps, each with its predicted warm start.
+    const std::vector<std::string> large{"fluid.0.particles=5000", "initial.relax_iterations=2", "simulation.max_cfl=0.05"};
     const Simulation sim = make_simulation(preset_scene("dam-break", large));
     const int default_threads = thread_count();
+    int substeps = 0;
     auto run = [&](int threads) {
         set_thread_count(threads);
         Stepper s(sim.stepper, sim.state);
-        for (int k = 0; k < 4; ++k) REQUIRE(s.step().ok());
+        for (int k = 0; k < 4; ++k) {
+            const StepReport r = s.step();
+            REQUIRE(r.ok());
+            substeps += r.profile.substeps;
+        }
         return s.state();
     };
     const State one = run(1);
     const State two = run(2);
     set_thread_count(default_threads);
+    CHECK(substeps > 8);
     REQUIRE(one.positions.size() == two.positions.size());
     for (std::size_t i = 0; i < one.positions.size(); ++i) {
         CHECK(one.positions[i] == two.positions[i]);

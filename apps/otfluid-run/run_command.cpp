@@ -245,8 +245,8 @@ private:
         if (draws(k)) draw_frame(ot);
         if (dumps(k) && stepper_->solve().converged()) write_dump(k);
         row.output_ms = milliseconds_since(output_start);
-        summary_.solver_evaluations += ot.evaluations;
-        progress_.update(k, row.time, ot.evaluations, ot.max_relative_area_error);
+        summary_.solver_evaluations += row.diagram_evaluations;
+        progress_.update(k, row.time, row.diagram_evaluations, ot.max_relative_area_error);
         append(row);
     }
 
@@ -263,6 +263,7 @@ private:
         t.solve_ms += row.profile.solve_ms;
         t.integrate_ms += row.profile.integrate_ms;
         t.walls_ms += row.profile.walls_ms;
+        t.predict_ms += row.profile.predict_ms;
         t.output_ms += row.output_ms;
         const otfluid::OtProfile& p = row.profile.solve;
         t.solve.start_ms += p.start_ms;

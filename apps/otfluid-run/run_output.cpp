@@ -52,7 +52,7 @@ bool MetricsRow::finite() const {
     bool all = true;
     for (const double v : {time, max_relative_area_error, fluid_volume, energies.kinetic, energies.potential,
                            energies.spring, energies.total(), centre_of_mass.x, centre_of_mass.y, profile.solve_ms,
-                           profile.integrate_ms, profile.walls_ms, output_ms})
+                           profile.integrate_ms, profile.walls_ms, profile.predict_ms, output_ms})
         all = all && std::isfinite(v);
     visit_solve_phases(profile.solve, [&](std::string_view, double v) { all = all && std::isfinite(v); });
     return all;
@@ -65,7 +65,8 @@ MetricsRow measure(const otfluid::Stepper& stepper, const otfluid::StepReport& r
     // k dt in binary is not k dt in decimal (70 · 0.0025 = 0.17500000000000002): 15 digits say it.
     row.time = otfluid::rounded(stepper.state().time, 15);
     row.solver = otfluid::to_string(scene.solver.method);
-    row.diagram_evaluations = ot.evaluations;
+    row.diagram_evaluations = report.profile.evaluations;
+    row.substeps = report.profile.substeps;
     row.max_relative_area_error = ot.max_relative_area_error;
     row.fluid_volume = ot.diagram.fluid_area();
     row.energies = stepper.energies();
@@ -76,8 +77,8 @@ MetricsRow measure(const otfluid::Stepper& stepper, const otfluid::StepReport& r
 
 std::string MetricsFile::header() {
     std::string text =
-        "step,time,solver,diagram_evaluations,max_relative_area_error,fluid_volume,kinetic_energy,"
-        "potential_energy,spring_energy,total_energy,com_x,com_y,solve_ms,integrate_ms,walls_ms,output_ms";
+        "step,time,solver,diagram_evaluations,substeps,max_relative_area_error,fluid_volume,kinetic_energy,"
+        "potential_energy,spring_energy,total_energy,com_x,com_y,solve_ms,integrate_ms,walls_ms,predict_ms,output_ms";
     visit_solve_phases(otfluid::OtProfile{}, [&](std::string_view name, double) {
         text += ",solve_";
         text += name;
@@ -94,11 +95,11 @@ void MetricsFile::append(const MetricsRow& row) {
     std::string line = std::to_string(row.step);
     for (const std::string& cell :
          {format_double(row.time), std::string(row.solver), std::to_string(row.diagram_evaluations),
-          format_double(row.max_relative_area_error), format_double(row.fluid_volume),
+          std::to_string(row.substeps), format_double(row.max_relative_area_error), format_double(row.fluid_volume),
           format_double(row.energies.kinetic), format_double(row.energies.potential),
           format_double(row.energies.spring), format_double(row.energies.total()), format_double(row.centre_of_mass.x),
           format_double(row.centre_of_mass.y), milliseconds(row.profile.solve_ms), milliseconds(row.profile.integrate_ms),
-          milliseconds(row.profile.walls_ms), milliseconds(row.output_ms)}) {
+          milliseconds(row.profile.walls_ms), milliseconds(row.profile.predict_ms), milliseconds(row.output_ms)}) {
         line += ',';
         line += cell;
     }
@@ -125,6 +126,7 @@ std::string summary_json(const RunSummary& s) {
     timings.number("solve_ms", to_microsecond(s.totals.solve_ms))
         .number("integrate_ms", to_microsecond(s.totals.integrate_ms))
         .number("walls_ms", to_microsecond(s.totals.walls_ms))
+        .number("predict_ms", to_microsecond(s.totals.predict_ms))
         .number("output_ms", to_microsecond(s.totals.output_ms));
     visit_solve_phases(s.totals.solve, [&](std::string_view name, double ms) {
         timings.number("solve_" + std::string(name), to_microsecond(ms));

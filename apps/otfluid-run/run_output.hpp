@@ -21,7 +21,8 @@ struct MetricsRow {
     long step = 0;
     double time = 0.0;
     std::string_view solver;          // "newton" / "lbfgs"
-    int diagram_evaluations = 0;
+    int diagram_evaluations = 0;      // by all the solves of the step (its sub-steps)
+    int substeps = 1;                 // solves the step made (docs/math.md, (S5))
     double max_relative_area_error = 0.0;
     double fluid_volume = 0.0;        // Σ cell areas
     otfluid::Energies energies;
@@ -52,6 +53,7 @@ struct PhaseTotals {
     double solve_ms = 0.0;
     double integrate_ms = 0.0;
     double walls_ms = 0.0;
+    double predict_ms = 0.0;
     double output_ms = 0.0;
     otfluid::OtProfile solve;
 };

@@ -361,6 +361,7 @@ Simulation make_simulation(const SceneDef& scene) {
     stepper.epsilon = scene.simulation.epsilon;
     stepper.dt = scene.simulation.dt;
     stepper.restitution = scene.simulation.restitution;
+    stepper.max_cfl = scene.simulation.max_cfl;
     stepper.solver = scene.solver;
 
     start = Clock::now();

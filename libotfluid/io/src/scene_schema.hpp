@@ -27,6 +27,7 @@ namespace otfluid::detail {
 struct NoLimit {};
 struct Finite {};
 struct Positive {};
+struct NonNegative {};
 struct Between {
     double lo, hi;
 };
@@ -41,6 +42,7 @@ struct NotEmpty {};
 inline std::string limit_text(NoLimit) { return ""; }
 inline std::string limit_text(Finite) { return "finite"; }
 inline std::string limit_text(Positive) { return "> 0"; }
+inline std::string limit_text(NonNegative) { return "≥ 0"; }
 inline std::string limit_text(Between b) { return "in [" + number_text(b.lo) + ", " + number_text(b.hi) + "]"; }
 inline std::string limit_text(AtLeast a) { return "≥ " + std::to_string(a.minimum); }
 inline std::string limit_text(IntegerRange r) {
@@ -56,6 +58,10 @@ inline std::string violation(Vec2 v, Finite) { return std::isfinite(v.x) && std:
 inline std::string violation(double v, Positive) {
     if (!std::isfinite(v)) return "must be finite";
     return v > 0.0 ? "" : "must be positive";
+}
+inline std::string violation(double v, NonNegative) {
+    if (!std::isfinite(v)) return "must be finite";
+    return v >= 0.0 ? "" : "must not be negative";
 }
 inline std::string violation(double v, Between b) {
     if (!std::isfinite(v)) return "must be finite";
@@ -120,6 +126,7 @@ void visit_fields(Def& d, Visitor&& v) {
     v("steps", d.steps, AtLeast{0});
     v("restitution", d.restitution, Between{0.0, 1.0});
     v("seed", d.seed, IntegerRange{0, std::numeric_limits<std::int64_t>::max()});
+    v("max_cfl", d.max_cfl, NonNegative{});
 }
 
 template <class Def, class Visitor>

@@ -3,10 +3,12 @@
 //   v_{k+1} = v_k + dt (g + (c_i − x_i) / (ε² ρ_i))      c_i the centroids of the solve at x_k
 //   x_{k+1} = x_k + dt v_{k+1}                            (symplectic Euler)
 //   walls reflect (mirrored position, normal velocity × −restitution)
-//   solve the OT at x_{k+1}, warm-started from the weights at x_k
-// Each phase is timed into the StepReport's profile.
+//   solve the OT at x_{k+1}, started from the weights at x_k moved by the first-order predictor (S4)
+// With max_cfl set, a step whose largest move would exceed max_cfl cell sizes is split into equal
+// sub-steps, each all of the above (S5). Each phase is timed into the StepReport's profile.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -20,6 +22,17 @@
 
 namespace otfluid {
 
+// What each solve of a step starts from (docs/math.md, (S4)).
+enum class WarmStart {
+    previous,      // the weights of the solve before the step
+    extrapolated,  // linear in time: 2 w_k − w_{k−1} (State::previous_weights)
+    predicted,     // the first-order predictor: w_k + δw with J_w δw = λ − |C| − J_y δy (S4)
+};
+inline constexpr std::array<EnumName<WarmStart>, 3> warm_start_names{
+    {{WarmStart::previous, "previous"}, {WarmStart::extrapolated, "extrapolated"}, {WarmStart::predicted, "predicted"}}};
+constexpr std::span<const EnumName<WarmStart>> names_of(WarmStart) { return warm_start_names; }
+constexpr std::string_view kind_of(WarmStart) { return "warm start"; }
+
 // Everything a step needs that does not change during a run.
 struct StepperDef {
     Box box;
@@ -30,8 +43,13 @@ struct StepperDef {
     std::vector<double> densities{1.0};   // per fluid; one entry: a single fluid (no per-fluid work)
     std::vector<double> target_areas;     // per particle, absolute areas λ_i
     double restitution = 0.5;             // walls: normal velocity multiplied by −restitution
+    double max_cfl = 0.0;                 // > 0: largest move per (sub-)step in cell sizes sqrt(λ_i) (S5); 0: none
+    WarmStart warm_start = WarmStart::predicted;
     SolverDef solver;                     // how every OT solve is done
 };
+
+// The most sub-steps a step is split into: a blown-up velocity must not make a step take forever.
+inline constexpr int max_substeps = 64;
 
 // The OT problem every solve of a stepper with this definition poses (for a solve outside the stepper).
 inline OtDef ot_def(const StepperDef& def, bool keep_boundaries = false) {
@@ -49,6 +67,8 @@ struct State {
     std::vector<Vec2> velocities;
     std::vector<int> fluid;               // per particle, 0-based (all 0 with one fluid)
     std::vector<double> weights;          // of the solve at `positions` (or its warm start); empty: cold start
+    std::vector<double> previous_weights; // of the solve one (sub-)step before: the extrapolated warm start;
+                                          // empty at the start (then the previous weights are used)
     long step = 0;
     double time = 0.0;
 };
@@ -58,10 +78,14 @@ struct StepOptions {
     bool keep_boundaries = false;         // the solve at the new positions keeps cell boundaries (pictures)
 };
 
-// Where a step's time went, in milliseconds; `solve` breaks solve_ms down (OtProfile).
+// Where a step's time went, in milliseconds, summed over its sub-steps; `solve` breaks solve_ms down
+// (OtProfile).
 struct StepProfile {
+    int substeps = 1;                     // solves the step made (S5)
+    int evaluations = 0;                  // diagrams they built
     double integrate_ms = 0.0;
     double walls_ms = 0.0;
+    double predict_ms = 0.0;              // the warm starts (S4)
     double solve_ms = 0.0;
     OtProfile solve;
 };
@@ -117,6 +141,7 @@ public:
         solve_ = solver_.solve(state_.positions, def_.target_areas, ot_def(def_, options.keep_boundaries), state_.weights);
         initial_report_.profile.solve_ms = milliseconds_since(start);
         initial_report_.profile.solve = solve_.profile;
+        initial_report_.profile.evaluations = solve_.evaluations;
         if (solve_.converged()) {
             state_.weights = solve_.weights;
         } else {
@@ -137,8 +162,9 @@ public:
     }
     double mass_of(std::size_t i) const { return density_of(i) * def_.target_areas[i]; }
 
-    // Advances from x_k to x_{k+1} and solves there. On failure the state stays at x_k with its solve,
-    // the report says why, and every later step fails the same way.
+    // Advances from x_k to x_{k+1} and solves there, in sub-steps when max_cfl asks for them (S5). On
+    // failure the state stays at x_k with its solve, the report says why, and every later step fails the
+    // same way.
     StepReport step(const StepOptions& options = {}) {
         StepReport report;
         report.step = state_.step + 1;
@@ -148,55 +174,52 @@ public:
             report.message = solve_failure(solve_, state_.step);
             return report;
         }
-
-        auto start = Clock::now();
-        const std::size_t n = state_.positions.size();
         std::vector<Vec2> positions = state_.positions;
         std::vector<Vec2> velocities = state_.velocities;
-        const double dt = def_.dt;
-        const double inverse_eps2 = 1.0 / (def_.epsilon * def_.epsilon);
-        const bool one_fluid = def_.densities.size() == 1;
-        const double spring_one_fluid = inverse_eps2 / def_.densities[0];
-        for (std::size_t i = 0; i < n; ++i) {
-            const double spring = one_fluid ? spring_one_fluid : inverse_eps2 / density_of(i);
-            const Vec2 pull = solve_.diagram.cells[i].centroid - positions[i];
-            velocities[i] += dt * (def_.gravity + spring * pull);
-            positions[i] += dt * velocities[i];
-        }
-        report.profile.integrate_ms = milliseconds_since(start);
+        std::vector<double> weights = state_.weights;
+        std::vector<double> previous_weights = state_.previous_weights;
+        const int substeps = substeps_needed();
+        report.profile.substeps = substeps;
+        const double dt = def_.dt / substeps;
+        const OtResult* at = &solve_;   // the solve at `positions`
+        OtResult held;
+        for (int sub = 0; sub < substeps; ++sub) {
+            const std::vector<Vec2> before = positions;
+            auto start = Clock::now();
+            integrate(*at, dt, positions, velocities);
+            report.profile.integrate_ms += milliseconds_since(start);
 
-        start = Clock::now();
-        for (std::size_t i = 0; i < n; ++i) {
-            if (!std::isfinite(positions[i].x) || !std::isfinite(positions[i].y) || !std::isfinite(velocities[i].x) ||
-                !std::isfinite(velocities[i].y)) {
-                report.status = StepStatus::non_finite;
-                report.message = "particle " + std::to_string(i) + " has a non-finite position or velocity";
+            start = Clock::now();
+            if (!reflect_all(positions, velocities, report)) return report;
+            report.profile.walls_ms += milliseconds_since(start);
+
+            start = Clock::now();
+            const OtDef ot = ot_def(def_, options.keep_boundaries && sub + 1 == substeps);
+            std::vector<double> initial = warm_start(*at, before, positions, weights, previous_weights, ot);
+            report.profile.predict_ms += milliseconds_since(start);
+
+            start = Clock::now();
+            OtResult next = solver_.solve(positions, def_.target_areas, ot, initial);
+            report.profile.solve_ms += milliseconds_since(start);
+            report.profile.solve += next.profile;
+            report.profile.evaluations += next.evaluations;
+            if (!next.converged()) {
+                report.status = StepStatus::solve_failed;
+                report.message = solve_failure(next, report.step);
                 return report;
             }
-            if (!reflect_at_walls(positions[i], velocities[i])) {
-                report.status = StepStatus::left_box;
-                report.message = "particle " + std::to_string(i) +
-                                 " moved more than a box size in one step (the time step is too large)";
-                return report;
-            }
-        }
-        report.profile.walls_ms = milliseconds_since(start);
-
-        start = Clock::now();
-        OtResult next = solver_.solve(positions, def_.target_areas, ot_def(def_, options.keep_boundaries), state_.weights);
-        report.profile.solve_ms = milliseconds_since(start);
-        report.profile.solve = next.profile;
-        if (!next.converged()) {
-            report.status = StepStatus::solve_failed;
-            report.message = solve_failure(next, report.step);
-            return report;
+            previous_weights = std::move(weights);
+            weights = next.weights;
+            held = std::move(next);
+            at = &held;
         }
         state_.positions = std::move(positions);
         state_.velocities = std::move(velocities);
-        state_.weights = next.weights;
+        state_.weights = std::move(weights);
+        state_.previous_weights = std::move(previous_weights);
         state_.step = report.step;
         state_.time = report.time;
-        solve_ = std::move(next);
+        solve_ = std::move(held);
         return report;
     }
 
@@ -231,6 +254,69 @@ private:
     using Clock = std::chrono::steady_clock;
     static double milliseconds_since(Clock::time_point start) {
         return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+    }
+
+    // (S1): the acceleration of particle i from the solve at the current positions.
+    Vec2 acceleration(const OtResult& solve, const std::vector<Vec2>& positions, std::size_t i) const {
+        const double inverse_eps2 = 1.0 / (def_.epsilon * def_.epsilon);
+        const double spring = inverse_eps2 / density_of(i);
+        return def_.gravity + spring * (solve.diagram.cells[i].centroid - positions[i]);
+    }
+
+    // (S1)-(S2) over dt, symplectic Euler.
+    void integrate(const OtResult& solve, double dt, std::vector<Vec2>& positions, std::vector<Vec2>& velocities) const {
+        for (std::size_t i = 0; i < positions.size(); ++i) {
+            velocities[i] += dt * acceleration(solve, positions, i);
+            positions[i] += dt * velocities[i];
+        }
+    }
+
+    // (S5): the equal sub-steps that keep every particle's move within max_cfl cell sizes, judged by the
+    // velocities a whole step would give, v_k + dt a_k; at most max_substeps.
+    int substeps_needed() const {
+        if (!(def_.max_cfl > 0.0)) return 1;
+        double largest = 0.0;
+        for (std::size_t i = 0; i < state_.positions.size(); ++i) {
+            const Vec2 v = state_.velocities[i] + def_.dt * acceleration(solve_, state_.positions, i);
+            largest = std::max(largest, def_.dt * norm(v) / std::sqrt(def_.target_areas[i]));
+        }
+        const double needed = std::ceil(largest / def_.max_cfl);
+        return needed > 1.0 ? static_cast<int>(std::min<double>(needed, max_substeps)) : 1;
+    }
+
+    // The starting weights of the solve at `after` (S4); `solve` is the one at `before`.
+    std::vector<double> warm_start(const OtResult& solve, const std::vector<Vec2>& before, const std::vector<Vec2>& after,
+                                   const std::vector<double>& weights, const std::vector<double>& previous_weights,
+                                   const OtDef& ot) {
+        if (def_.warm_start == WarmStart::extrapolated && previous_weights.size() == weights.size()) {
+            std::vector<double> w(weights.size());
+            for (std::size_t i = 0; i < w.size(); ++i) w[i] = 2.0 * weights[i] - previous_weights[i];
+            return w;
+        }
+        if (def_.warm_start != WarmStart::predicted) return weights;
+        std::vector<Vec2> moves(after.size());
+        for (std::size_t i = 0; i < moves.size(); ++i) moves[i] = after[i] - before[i];
+        WeightPrediction prediction = solver_.predict_weights(solve, before, moves, def_.target_areas, ot);
+        return prediction.solved ? std::move(prediction.weights) : weights;
+    }
+
+    // Non-finite values and particles that left the box fail the step, with the report saying which.
+    bool reflect_all(std::vector<Vec2>& positions, std::vector<Vec2>& velocities, StepReport& report) const {
+        for (std::size_t i = 0; i < positions.size(); ++i) {
+            if (!std::isfinite(positions[i].x) || !std::isfinite(positions[i].y) || !std::isfinite(velocities[i].x) ||
+                !std::isfinite(velocities[i].y)) {
+                report.status = StepStatus::non_finite;
+                report.message = "particle " + std::to_string(i) + " has a non-finite position or velocity";
+                return false;
+            }
+            if (!reflect_at_walls(positions[i], velocities[i])) {
+                report.status = StepStatus::left_box;
+                report.message = "particle " + std::to_string(i) +
+                                 " moved more than a box size in one step (the time step is too large)";
+                return false;
+            }
+        }
+        return true;
     }
 
     static std::string solve_failure(const OtResult& solve, long step) {

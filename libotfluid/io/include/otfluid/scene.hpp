@@ -64,6 +64,8 @@ struct SimulationDef {
     long steps = 200;
     double restitution = 0.5;
     std::uint64_t seed = 1;             // TOML integers are signed: at most 2^63 − 1 in a file
+    double max_cfl = 0.0;               // > 0: steps split so that no particle moves more than this many cell
+                                        // sizes per sub-step (docs/math.md, (S5)); 0: never split
 
     friend bool operator==(const SimulationDef&, const SimulationDef&) = default;
 };
