@@ -171,13 +171,19 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
     ++result.evaluations;
     if (has_empty_cell(start.diagram)) {
         result.start_had_empty_cells = true;
+        double warm_mean = 0.0;
+        for (const double w : weights) warm_mean += w / static_cast<double>(weights.size());
         for (int attempt = 0; attempt < 3 && has_empty_cell(start.diagram) && result.evaluations < solver.max_evaluations;
              ++attempt) {
             raise_empty_cells(problem, start.diagram, weights);
             start.diagram = problem.diagram(weights, result.profile);
             ++result.evaluations;
         }
-        std::vector<std::vector<double>> fallbacks{cold_start_weights(problem.targets, free_surface)};
+        // With air, equal weights at the warm start's mean keep every cell (N7) and the weights' scale, which
+        // after an impact is many times the cold start's λ/π: the solve from there is a third as long.
+        std::vector<std::vector<double>> fallbacks;
+        if (free_surface && warm_mean > 0.0) fallbacks.emplace_back(problem.size(), warm_mean);
+        fallbacks.push_back(cold_start_weights(problem.targets, free_surface));
         fallbacks.emplace_back(problem.size(), free_surface ? problem.mean_target / 3.141592653589793 : 0.0);
         for (auto& candidate : fallbacks) {
             if (!has_empty_cell(start.diagram) || result.evaluations >= solver.max_evaluations) break;
