@@ -1,14 +1,16 @@
 // Maximises the OT dual with NLopt's LD_LBFGS (docs/math.md, "L-BFGS"). NLopt minimises, so the
-// objective is −g. What NLopt 2.7.1 does that this file works around:
+// objective is −g, in the variables z_i = sqrt(d_i) w_i / ā: the weights in units of the mean target area
+// (T4), scaled by the square root of the area Jacobian's diagonal at the start (T5), so that the Hessian
+// NLopt sees has a unit diagonal. What NLopt 2.7.1 does that this file works around:
 //  - it stops by itself once every gradient entry is ≤ 1e-8 in absolute terms: the problem is made
-//    dimensionless (weights in units of the mean target area ā, objective divided by ā²), so that bound
-//    becomes a relative area error of 1e-8;
+//    dimensionless (objective divided by ā²), so that bound becomes a relative area error of about 1e-8;
 //  - ftol / xtol of 0 become 1e-14 / 1e-16: tiny positive values are set instead;
 //  - nlopt.hpp turns exceptions thrown in the objective into "nlopt failure", and optimize() throws
 //    forced_stop / roundoff_limited: the objective catches, keeps the exception and forces a stop;
 //    the tolerance test itself stops through forced_stop.
 // The best point seen (lowest max relative area error) is the result, whatever NLopt returns.
 #include <algorithm>
+#include <cmath>
 #include <exception>
 #include <limits>
 #include <nlopt.hpp>
@@ -22,7 +24,10 @@ namespace {
 
 struct LbfgsContext {
     const OtProblem* problem = nullptr;
-    std::vector<double> weights;       // scratch: x · ā
+    std::vector<double> scale;         // w_i = scale_i z_i, scale_i = ā / sqrt(d_i)   (T5)
+    std::vector<double> weights;       // scratch: the weights at z
+    PowerDiagram start_diagram;        // the diagram at the starting z, built to find d: NLopt's first call
+    std::vector<double> start_z;       // reuses it
     int evaluations = 0;
     double best_error = 0.0;
     std::vector<double> best_weights;
@@ -44,16 +49,17 @@ double objective(const std::vector<double>& x, std::vector<double>& gradient, vo
     try {
         for (std::size_t i = 0; i < x.size(); ++i) {
             if (!std::isfinite(x[i])) throw Error("L-BFGS proposed a non-finite weight at site " + std::to_string(i));
-            ctx.weights[i] = x[i] * unit;
+            ctx.weights[i] = x[i] * ctx.scale[i];
         }
-        PowerDiagram diagram = p.diagram(ctx.weights, ctx.profile);
-        if (++ctx.evaluations == 1)
-            ctx.start_had_empty_cells =
-                std::any_of(diagram.cells.begin(), diagram.cells.end(), [](const Cell& c) { return c.empty(); });
+        // The first call is at the start, whose diagram was built to find the scaling.
+        const bool at_start = ctx.evaluations == 1 && !ctx.start_z.empty() && x == ctx.start_z;
+        PowerDiagram diagram = at_start ? std::move(ctx.start_diagram) : p.diagram(ctx.weights, ctx.profile);
+        ctx.start_z.clear();
+        if (!at_start) ++ctx.evaluations;
         const double g = p.dual(diagram, ctx.weights);
         if (!gradient.empty())
             for (std::size_t i = 0; i < x.size(); ++i)
-                gradient[i] = -(p.targets[i] - diagram.cells[i].area) / unit;  // ∂(−g/ā²)/∂x_i
+                gradient[i] = -(p.targets[i] - diagram.cells[i].area) * ctx.scale[i] / (unit * unit);  // ∂(−g/ā²)/∂z_i
         const double error = p.error(diagram);
         ctx.error_history.push_back(error);
         if (ctx.best_weights.empty() || error < ctx.best_error) {
@@ -78,6 +84,23 @@ double objective(const std::vector<double>& x, std::vector<double>& gradient, vo
     }
 }
 
+// d_i = ∂|C_i|/∂w_i at the diagram (N2), dimensionless; where it vanishes (an empty cell, a cell cut by
+// nothing but the box) the mean of the others stands in, and no d_i is below 10⁻³ of that mean, so that
+// the scaling never amplifies a step by more than ~30.
+std::vector<double> jacobian_diagonal(const OtProblem& problem, const PowerDiagram& diagram, std::span<const double> weights) {
+    const std::size_t n = problem.size();
+    std::vector<double> d(n, 0.0);
+    for (const JacobianEntry& e : area_jacobian(diagram, problem.sites, weights, problem.def->free_surface))
+        if (e.row == e.col) d[static_cast<std::size_t>(e.row)] = e.value;
+    double sum = 0.0;
+    std::size_t count = 0;
+    for (const double v : d)
+        if (v > 0.0 && std::isfinite(v)) sum += v, ++count;
+    const double mean = count > 0 ? sum / static_cast<double>(count) : 1.0;
+    for (double& v : d) v = v > 0.0 && std::isfinite(v) ? std::max(v, 1e-3 * mean) : mean;
+    return d;
+}
+
 }  // namespace
 
 OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
@@ -86,6 +109,14 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
     LbfgsContext ctx;
     ctx.problem = &problem;
     ctx.weights.resize(n);
+    // The starting diagram gives the scaling (T5) and is NLopt's first evaluation.
+    ctx.start_diagram = problem.diagram(weights, ctx.profile);
+    ctx.evaluations = 1;
+    ctx.start_had_empty_cells = std::any_of(ctx.start_diagram.cells.begin(), ctx.start_diagram.cells.end(),
+                                            [](const Cell& c) { return c.empty(); });
+    const std::vector<double> diagonal = jacobian_diagonal(problem, ctx.start_diagram, weights);
+    ctx.scale.resize(n);
+    for (std::size_t i = 0; i < n; ++i) ctx.scale[i] = problem.mean_target / std::sqrt(diagonal[i]);
 
     nlopt::opt optimizer(nlopt::LD_LBFGS, static_cast<unsigned>(n));
     optimizer.set_min_objective(objective, &ctx);
@@ -93,7 +124,8 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
     optimizer.set_ftol_rel(1e-30);
     optimizer.set_xtol_rel(1e-30);
     std::vector<double> x(n);
-    for (std::size_t i = 0; i < n; ++i) x[i] = weights[i] / problem.mean_target;
+    for (std::size_t i = 0; i < n; ++i) x[i] = weights[i] / ctx.scale[i];
+    ctx.start_z = x;
     std::string nlopt_outcome;
     // When NLopt stops by itself (its line search fails: "nlopt failure", roundoff, ftol on a step of
     // exactly zero change), restart from the best point with an empty memory, as long as the last run
@@ -124,10 +156,16 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
         if (!(ctx.best_error < error_at_start) || restarts >= 50) break;
         ++restarts;
         error_at_start = ctx.best_error;
-        for (std::size_t i = 0; i < n; ++i) x[i] = ctx.best_weights[i] / problem.mean_target;
+        // The scaling of the best point, not of the start: the diagonal moved with the weights.
+        const std::vector<double> restart_diagonal = jacobian_diagonal(problem, ctx.best_diagram, ctx.best_weights);
+        for (std::size_t i = 0; i < n; ++i) ctx.scale[i] = problem.mean_target / std::sqrt(restart_diagonal[i]);
+        for (std::size_t i = 0; i < n; ++i) x[i] = ctx.best_weights[i] / ctx.scale[i];
     }
     if (restarts > 0) nlopt_outcome += " (after " + count_text(restarts, "restart") + ")";
 
+    // What the user can do about a solve that did not converge.
+    const std::string what_to_do = " (raise solver.max_evaluations above " + std::to_string(problem.solver().max_evaluations) +
+                                   ", loosen solver.tolerance, or use solver.method = \"newton\": otfluid-run --solver newton)";
     OtResult result;
     result.evaluations = ctx.evaluations;
     result.profile = ctx.profile;
@@ -152,10 +190,10 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
     } else if (ctx.out_of_evaluations || ctx.evaluations >= problem.solver().max_evaluations) {
         result.status = OtStatus::limit_reached;
         result.reason = "L-BFGS used its " + count_text(problem.solver().max_evaluations, "diagram evaluation") +
-                        "; best max relative area error " + rounded_text(ctx.best_error);
+                        "; best max relative area error " + rounded_text(ctx.best_error) + what_to_do;
     } else {
         result.status = OtStatus::stopped_early;
-        result.reason = nlopt_outcome + "; best max relative area error " + rounded_text(ctx.best_error);
+        result.reason = nlopt_outcome + "; best max relative area error " + rounded_text(ctx.best_error) + what_to_do;
     }
     return result;
 }
