@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "otfluid/error.hpp"
+#include "otfluid/format.hpp"
 #include "otfluid/ot_solver.hpp"
 #include "otfluid/scene.hpp"
 #include "otfluid/stepper.hpp"
@@ -364,57 +365,97 @@ int run_goal(const GoalOptions& o) {
 }
 
 // ---------------------------------------------------------------------------------------------------
-// simulation: the dam-break preset stepped with the Stepper; one row per solve
+// simulation: a preset stepped with the Stepper; one row per step
 
 struct SimulationOptions {
     std::string preset = "dam-break";
-    int particles = 10000;
+    int particles = 10000;          // fluid.0.particles; 0: the preset's own count(s)
     long steps = 100;
-    double tolerance = 1e-8;
+    double tolerance = 1e-8;        // the stepper's solver tolerance; 0: the preset's (the layout always uses the preset's)
+    std::string warm_start = "predicted";
+    double max_cfl = -1.0;          // < 0: the preset's simulation.max_cfl
+    std::string method;             // empty: the preset's solver.method
+    std::vector<std::string> overrides;  // more scene overrides, "key=value"
+    int refine = 1;                 // > 1: dt / refine and steps × refine, a row every `refine` steps (a reference run)
     std::string out = "-";
 };
 
 int run_simulation(const SimulationOptions& o) {
-    const std::vector<std::string> overrides{"fluid.0.particles=" + std::to_string(o.particles),
-                                             "solver.tolerance=" + number(o.tolerance)};
+    std::vector<std::string> overrides = o.overrides;
+    if (o.particles > 0) overrides.push_back("fluid.0.particles=" + std::to_string(o.particles));
+    if (!o.method.empty()) overrides.push_back("solver.method=" + o.method);
     auto start = Clock::now();
+    if (o.refine < 1) throw Error("--refine must be at least 1");
+    const SceneDef preset = preset_scene(o.preset, overrides);
+    if (o.refine > 1) overrides.push_back("simulation.dt=" + format_double(preset.simulation.dt / o.refine));
     const SceneDef scene = preset_scene(o.preset, overrides);
+    const long steps = (o.steps > 0 ? o.steps : preset.simulation.steps) * o.refine;
     Simulation sim = make_simulation(scene);
     std::cerr << "simulation " << o.preset << ": " << sim.state.positions.size() << " particles, layout in "
               << number(seconds_since(start)) << " s\n";
+    if (o.tolerance > 0.0) sim.stepper.solver.tolerance = o.tolerance;
+    if (o.max_cfl >= 0.0) sim.stepper.max_cfl = o.max_cfl;
+    sim.stepper.warm_start = parse_name<WarmStart>(o.warm_start);
     Stepper stepper(sim.stepper, sim.state);
+    if (!stepper.initial_report().ok()) {
+        std::cerr << "simulation: the initial solve failed: " << stepper.initial_report().message << "\n";
+        return 1;
+    }
     // How far particles move per step, in cell sizes h = sqrt(mean target area): what makes the previous
     // weights a good or a bad warm start.
     const double h = std::sqrt(std::accumulate(sim.stepper.target_areas.begin(), sim.stepper.target_areas.end(), 0.0) /
                                static_cast<double>(sim.stepper.target_areas.size()));
+    const std::vector<Vec2> initial = stepper.state().positions;
     CsvOut out(o.out, "particles,step,status,evaluations,newton_steps,solve_ms,error,step_ms,threads,"
-                      "start_had_empty_cells,start_error,step_sizes,mean_move_h,max_move_h");
-    for (long k = 1; k <= o.steps; ++k) {
-        const std::vector<Vec2> before = stepper.state().positions;
+                      "start_had_empty_cells,start_error,step_sizes,mean_move_h,max_move_h,"
+                      "preset,tolerance,warm_start,max_cfl,method,substeps,predict_ms,rejected_steps,com_x,com_y,"
+                      "kinetic_energy,potential_energy,front_x,max_drift_h,refine");
+    std::vector<Vec2> before = stepper.state().positions;
+    int evaluations = 0, substeps = 0, rejected = 0;
+    double solve_ms = 0.0, predict_ms = 0.0, step_ms = 0.0;
+    for (long k = 1; k <= steps; ++k) {
         start = Clock::now();
-        const StepReport report = stepper.step();   // one dt, then the solve at the new positions
-        const double step_ms = 1e3 * seconds_since(start);
+        const StepReport report = stepper.step();   // one dt (in sub-steps with max_cfl), then the solve there
+        step_ms += 1e3 * seconds_since(start);
         if (!report.ok()) {
             std::cerr << "simulation: step " << k << " failed: " << report.message << "\n";
             return 1;
         }
+        evaluations += report.profile.evaluations;
+        substeps += report.profile.substeps;
+        rejected += report.profile.solve.rejected_steps;
+        solve_ms += report.profile.solve_ms;
+        predict_ms += report.profile.predict_ms;
+        if (k % o.refine != 0) continue;
         const OtResult& r = stepper.solve();
         std::string alphas;
         for (double a : r.step_sizes) {
             if (!alphas.empty()) alphas += ' ';
             alphas += number(a);
         }
-        double mean_move = 0.0, max_move = 0.0;
+        double mean_move = 0.0, max_move = 0.0, front = -1e300, drift = 0.0;
         for (std::size_t i = 0; i < before.size(); ++i) {
-            const double move = norm(stepper.state().positions[i] - before[i]) / h;
+            const Vec2 p = stepper.state().positions[i];
+            const double move = norm(p - before[i]) / h;
             mean_move += move / static_cast<double>(before.size());
             max_move = std::max(max_move, move);
+            front = std::max(front, p.x);
+            drift = std::max(drift, norm(p - initial[i]) / h);
         }
-        out.row({std::to_string(before.size()), std::to_string(k), std::string(to_string(r.status)),
-                 std::to_string(r.evaluations), std::to_string(r.newton_steps), number(report.profile.solve_ms),
+        const Energies e = stepper.energies();
+        const Vec2 com = stepper.centre_of_mass();
+        out.row({std::to_string(before.size()), std::to_string(k / o.refine), std::string(to_string(r.status)),
+                 std::to_string(evaluations), std::to_string(r.newton_steps), number(solve_ms),
                  number(r.max_relative_area_error), number(step_ms), std::to_string(thread_count()),
                  r.start_had_empty_cells ? "1" : "0", r.error_history.empty() ? "" : number(r.error_history.front()),
-                 alphas, number(mean_move), number(max_move)});
+                 alphas, number(mean_move), number(max_move), o.preset, number(sim.stepper.solver.tolerance),
+                 o.warm_start, number(sim.stepper.max_cfl), std::string(to_string(sim.stepper.solver.method)),
+                 std::to_string(substeps), number(predict_ms), std::to_string(rejected), format_double(com.x),
+                 format_double(com.y), format_double(e.kinetic), format_double(e.potential), format_double(front),
+                 number(drift), std::to_string(o.refine)});
+        before = stepper.state().positions;
+        evaluations = substeps = rejected = 0;
+        solve_ms = predict_ms = step_ms = 0.0;
     }
     return 0;
 }
@@ -452,9 +493,14 @@ int main(int argc, char** argv) {
     SimulationOptions sim;
     CLI::App* s = app.add_subcommand("simulation", "warm-started solves of a preset stepped with the Stepper");
     s->add_option("--preset", sim.preset, "preset scene");
-    s->add_option("--particles", sim.particles, "fluid.0.particles");
-    s->add_option("--steps", sim.steps, "steps");
-    s->add_option("--tolerance", sim.tolerance, "solver.tolerance");
+    s->add_option("--particles", sim.particles, "fluid.0.particles (0: the preset's)");
+    s->add_option("--steps", sim.steps, "steps (0: the preset's)");
+    s->add_option("--refine", sim.refine, "dt / refine, steps × refine, a row every refine steps (a reference run)");
+    s->add_option("--tolerance", sim.tolerance, "the stepper's solver tolerance (0: the preset's)");
+    s->add_option("--warm-start", sim.warm_start, "previous | extrapolated | predicted");
+    s->add_option("--max-cfl", sim.max_cfl, "simulation.max_cfl (default: the preset's)");
+    s->add_option("--method", sim.method, "solver.method (default: the preset's)");
+    s->add_option("--set", sim.overrides, "more scene overrides key=value (repeat)");
     s->add_option("--out", sim.out, "CSV to append to (- for stdout)");
 
     CLI11_PARSE(app, argc, argv);

@@ -8,6 +8,7 @@ Needs matplotlib (the system Python has it; run with /usr/bin/python3).
 """
 import csv
 import json
+import math
 import statistics
 import sys
 from collections import defaultdict
@@ -310,6 +311,182 @@ if threads:
     out.append("|---|---|---|---|")
     for r in threads:
         out.append(f"| {r['threads']} | {r['repeat']} | {float(r['seconds']):.2f} | {r['load_1min_before']} |")
+    out.append("")
+
+# --- simulation steps: warm starts, tolerance, sub-steps (issue 9) --------------------------------------
+CELL = {"drop": 0.00841, "course": 0.00841, "dam-break": 0.0155, "two-drops": 0.00951, "tank": 0.02,
+        "rayleigh-taylor": 0.0224}   # cell sizes h = sqrt(λ) of the presets (docs/scenes.md)
+# Errors are taken over the whole run, except the dam break's: after step 150 its wave breaks on the right
+# wall, and from there runs that differ only at round-off drift apart (tolerance.csv shows it); its first
+# 150 steps measure the solver, the rest the flow's sensitivity.
+WINDOW = {"dam-break": 150}
+
+
+def runs_of(rows, *keys):
+    grouped = defaultdict(list)
+    for r in rows:
+        grouped[tuple(r[k] for k in keys)].append(r)
+    return grouped
+
+
+def path_errors(run, reference, preset):
+    """Largest centre-of-mass distance (in cell sizes) and kinetic-energy difference (as a fraction of the
+    reference's total energy at its first row, so that a fluid at rest has a scale too) over the window,
+    rows matched by step."""
+    window = WINDOW.get(preset, len(reference))
+    ref = {int(r["step"]): r for r in reference[:window]}
+    rows = [r for r in run if int(r["step"]) in ref]
+    k_max = float(reference[0]["kinetic_energy"]) + float(reference[0]["potential_energy"])
+    com = max(math.hypot(float(r["com_x"]) - float(ref[int(r["step"])]["com_x"]),
+                         float(r["com_y"]) - float(ref[int(r["step"])]["com_y"])) for r in rows) / CELL[preset]
+    ke = max(abs(float(r["kinetic_energy"]) - float(ref[int(r["step"])]["kinetic_energy"])) for r in rows) / k_max
+    return com, ke
+
+
+def diagram_stats(run):
+    e = [int(r["evaluations"]) for r in run]
+    return statistics.mean(e), statistics.median(e), max(e)
+
+
+warm = read("warm_starts.csv")
+if warm:
+    out.append("### What each solve starts from (presets at their own tolerance and dt)\n")
+    out.append("| preset | warm start | diagrams per step: mean / median / max | steps starting with hidden cells | "
+               "median start error | rejected damping trials |")
+    out.append("|---|---|---|---|---|---|")
+    for (preset, start), run in runs_of(warm, "preset", "warm_start").items():
+        mean, median, worst = diagram_stats(run)
+        hidden = sum(r["start_had_empty_cells"] == "1" for r in run)
+        start_error = statistics.median(float(r["start_error"]) for r in run if r["start_error"])
+        rejected = sum(int(r["rejected_steps"]) for r in run)
+        out.append(f"| {preset} | {start} | {mean:.2f} / {median:g} / {worst} | {hidden} of {len(run)} | "
+                   f"{start_error:.2g} | {rejected} |")
+    out.append("")
+
+tolerance = read("tolerance.csv")
+if tolerance:
+    by_run = runs_of(tolerance, "preset", "tolerance", "refine")
+    presets = list(dict.fromkeys(r["preset"] for r in tolerance))
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
+    out.append("### The tolerance a scene needs (errors against the tolerance-1e-10 run; dt/2: the same at half the "
+               "time step, the time-discretisation error)\n")
+    out.append("| preset | tolerance | diagrams per step mean / max | centre of mass (h) | kinetic energy (of the energy) | "
+               "final drift (h) | final KE / PE |")
+    out.append("|---|---|---|---|---|---|---|")
+    for colour, preset in zip(plt.rcParams["axes.prop_cycle"].by_key()["color"], presets):
+        reference = by_run.get((preset, "1e-10", "1"))
+        if not reference:
+            continue
+        points = []
+        keys = sorted((k for k in by_run if k[0] == preset), key=lambda k: (k[2], -float(k[1])))
+        for key in keys:
+            run = by_run[key]
+            com, ke = path_errors(run, reference, preset)
+            mean, _, worst = diagram_stats(run)
+            last = run[-1]
+            label = key[1] + (" dt/2" if key[2] == "2" else "")
+            out.append(f"| {preset} | {label} | {mean:.2f} / {worst} | {com:.2g} | {100 * ke:.2g} % | "
+                       f"{float(last['max_drift_h']):.3g} | {float(last['kinetic_energy']) / max(float(last['potential_energy']), 1e-300):.2g} |")
+            if key[2] == "1" and key[1] != "1e-10":
+                points.append((mean, com, ke, key[1]))
+            if key[2] == "2":
+                for ax, value in zip(axes, (com, ke)):
+                    ax.axhline(value, color=colour, linestyle=":", linewidth=1)
+        for ax, k in zip(axes, (1, 2)):
+            ax.plot([p[0] for p in points], [max(p[k], 1e-12) for p in points], "o-", color=colour, label=preset)
+            for p in points:
+                if p[3] in ("0.01", "0.0001", "1e-06", "1e-08"):
+                    ax.annotate(p[3], (p[0], max(p[k], 1e-12)), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    for ax, name in zip(axes, ("centre-of-mass path error (cell sizes)", "kinetic energy error (fraction of the energy)")):
+        ax.set_yscale("log")
+        ax.set_xlabel("diagrams per step (mean)")
+        ax.set_ylabel(name)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Physical error against cost, solver tolerance 1e-2 … 1e-8 (dotted: the time-step error, dt vs dt/2)")
+    fig.tight_layout()
+    fig.savefig(IMAGES / "tolerance_error_vs_diagrams.png", dpi=110)
+    plt.close(fig)
+    out.append("")
+
+cfl = read("max_cfl.csv")
+if cfl:
+    by_run = runs_of(cfl, "preset", "max_cfl", "refine")
+    out.append("### Sub-steps: cost and accuracy (errors against the run at dt/8)\n")
+    out.append("| preset | max_cfl | diagrams per step mean / max | sub-steps per step mean / max | centre of mass (h) | "
+               "kinetic energy (of the energy) |")
+    out.append("|---|---|---|---|---|---|")
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    for preset in dict.fromkeys(r["preset"] for r in cfl):
+        reference = by_run.get((preset, "0", "8"))
+        if not reference:
+            continue
+        points = []
+        for key in sorted((k for k in by_run if k[0] == preset), key=lambda k: (k[2], -float(k[1]) if float(k[1]) else -1e9)):
+            run = by_run[key]
+            com, ke = path_errors(run, reference, preset)
+            mean, _, worst = diagram_stats(run)
+            sub = [int(r["substeps"]) for r in run]
+            label = "off" if key[1] == "0" else key[1]
+            if key[2] == "8":
+                label = "dt/8 (reference)"
+            else:
+                points.append((mean, com, label))
+            out.append(f"| {preset} | {label} | {mean:.2f} / {worst} | {statistics.mean(sub):.2f} / {max(sub)} | "
+                       f"{com:.2g} | {100 * ke:.2g} % |")
+        line, = ax.plot([p[0] for p in points], [p[1] for p in points], "o-", label=preset)
+        for p in points:
+            ax.annotate(p[2], (p[0], p[1]), fontsize=7, xytext=(3, 3), textcoords="offset points", color=line.get_color())
+    ax.set_xlabel("diagrams per step (mean)")
+    ax.set_ylabel("centre-of-mass path error against dt/8 (cell sizes)")
+    ax.set_title("simulation.max_cfl: off, 2, 1, 0.5, 0.25")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(IMAGES / "max_cfl_error_vs_diagrams.png", dpi=110)
+    plt.close(fig)
+    out.append("")
+
+goals = read("step_goals.csv")
+if goals:
+    out.append("### Diagrams per step as the presets run (and the dam break at 10 000 particles, 2 threads)\n")
+    out.append("| preset | particles | steps | diagrams per step mean / median / max | steps with hidden cells at the "
+               "start | ms per step median (steps 10 on) |")
+    out.append("|---|---|---|---|---|---|")
+    for (preset, particles), run in runs_of(goals, "preset", "particles").items():
+        mean, median, worst = diagram_stats(run)
+        hidden = sum(r["start_had_empty_cells"] == "1" for r in run)
+        ms = statistics.median(float(r["step_ms"]) for r in run[9:])
+        out.append(f"| {preset} | {particles} | {len(run)} | {mean:.2f} / {median:g} / {worst} | {hidden} | {ms:.1f} |")
+    out.append("")
+
+lbfgs_sim = read("lbfgs_simulation.csv")
+if lbfgs_sim:
+    out.append("### L-BFGS inside simulations\n")
+    out.append("| preset | dt | steps completed | diagrams per step mean / median / max |")
+    out.append("|---|---|---|---|")
+    for key, run in runs_of(lbfgs_sim, "preset", "max_cfl", "tolerance").items():
+        mean, median, worst = diagram_stats(run)
+        dt = "0.002" if len(run) == 312 else "preset"
+        out.append(f"| {key[0]} | {dt} | {len(run)} | {mean:.1f} / {median:g} / {worst} |")
+    out.append("")
+
+baseline = read("default_scene_baseline.csv")
+if baseline:
+    out.append("### The default scene against f5c63f4, alternating runs (whole process)\n")
+    out.append("| build | runs | median seconds | min / max | diagram evaluations | exit codes |")
+    out.append("|---|---|---|---|---|---|")
+    medians = {}
+    for which in ("f5c63f4", "this"):
+        rows = [r for r in baseline if r["build"] == which]
+        if not rows:
+            continue
+        seconds = [float(r["seconds"]) for r in rows]
+        medians[which] = statistics.median(seconds)
+        out.append(f"| {which} | {len(rows)} | {medians[which]:.2f} | {min(seconds):.2f} / {max(seconds):.2f} | "
+                   f"{rows[0]['diagram_evaluations']} | {' '.join(sorted(set(r['exit_code'] for r in rows)))} |")
+    if len(medians) == 2:
+        out.append(f"\nSpeed-up (ratio of the medians): {medians['f5c63f4'] / medians['this']:.2f}×.\n")
     out.append("")
 
 sections = read("sections.csv")

@@ -235,6 +235,89 @@ EOF
   end
 fi
 
-# 7. Charts.
+# 8. A simulation step in few diagrams (docs/benchmarks.md, "Simulation steps: warm starts, sub-steps, the
+#    tolerance"): one thread (the presets have 1000 particles, below the parallel loops' threshold).
+sim() { "$bench" --threads 1 simulation --particles 0 --steps 0 --tolerance 0 "$@"; }
+if wanted warm-starts; then
+  # What each solve starts from, at the presets' own tolerance and dt.
+  rm -f "$results/warm_starts.csv"
+  begin warm-starts
+  for start in previous extrapolated predicted; do
+    for preset in drop dam-break two-drops; do sim --preset "$preset" --warm-start "$start" --out "$results/warm_starts.csv"; done
+  done
+  end
+fi
+if wanted tolerance; then
+  # The physical outputs against the solver tolerance; 1e-10 is the reference, and the runs at dt/2
+  # (--refine 2) measure the time-discretisation error the solver's error should stay below.
+  rm -f "$results/tolerance.csv"
+  begin tolerance
+  for preset in drop dam-break tank two-drops rayleigh-taylor course; do
+    for tolerance in 1e-2 1e-3 1e-4 1e-5 1e-6 1e-7 1e-8 1e-10; do
+      sim --preset "$preset" --tolerance "$tolerance" --out "$results/tolerance.csv"
+    done
+    sim --preset "$preset" --tolerance 1e-10 --refine 2 --out "$results/tolerance.csv"
+  done
+  end
+fi
+if wanted max-cfl; then
+  # Sub-steps: cost and accuracy against a reference at dt/8 (--refine 8), at the presets' tolerance.
+  rm -f "$results/max_cfl.csv"
+  begin max-cfl
+  for preset in drop dam-break two-drops; do
+    for cfl in 0 2 1 0.5 0.25; do sim --preset "$preset" --max-cfl "$cfl" --out "$results/max_cfl.csv"; done
+    sim --preset "$preset" --max-cfl 0 --refine 8 --out "$results/max_cfl.csv"
+  done
+  end
+fi
+if wanted step-goals; then
+  # The goals of docs/benchmarks.md: diagrams per step on drop, dam-break (1000 and 10 000 particles) and
+  # two-drops as the presets run them, and the dam break's milliseconds per step at 10 000 (2 threads).
+  rm -f "$results/step_goals.csv"
+  begin step-goals
+  for preset in drop dam-break two-drops; do sim --preset "$preset" --out "$results/step_goals.csv"; done
+  "$bench" --threads 2 simulation --preset dam-break --particles 10000 --steps 100 --tolerance 0 --out "$results/step_goals.csv"
+  end
+fi
+if wanted lbfgs-simulation; then
+  # L-BFGS inside simulations: the README's example, and the presets with the newton/lbfgs switch.
+  rm -f "$results/lbfgs_simulation.csv"
+  begin lbfgs-simulation
+  for preset in drop two-drops; do sim --preset "$preset" --method lbfgs --out "$results/lbfgs_simulation.csv"; done
+  sim --preset two-drops --method lbfgs --set simulation.dt=0.002 --set simulation.steps=312 --out "$results/lbfgs_simulation.csv"
+  end
+fi
+if wanted default-scene-baseline; then
+  # The default scene as a whole process, alternating this build and f5c63f4's (built from
+  # `git archive f5c63f4` by the same script, into build-bench/f5c63f4), 5 runs each.
+  baseline_source=$root/build-bench/f5c63f4-source
+  baseline_build=$root/build-bench/f5c63f4
+  if [[ ! -x $baseline_build/apps/otfluid-run/otfluid-run ]]; then
+    rm -rf "$baseline_source" && mkdir -p "$baseline_source"
+    git -C "$root" archive f5c63f4 | tar -x -C "$baseline_source"
+    cmake -S "$baseline_source" -B "$baseline_build" -DCMAKE_BUILD_TYPE=Release -DOTFLUID_BUILD_TESTS=OFF >/dev/null
+    cmake --build "$baseline_build" -j2 --target otfluid-run
+  fi
+  begin default-scene-baseline
+  echo "build,run,seconds,exit_code,diagram_evaluations,load_1min_before" > "$results/default_scene_baseline.csv"
+  out=$(mktemp -d /tmp/otfluid-bench-run.XXXXXX)
+  for k in 1 2 3 4 5; do
+    for which in f5c63f4 this; do
+      binary=$run
+      [[ $which == f5c63f4 ]] && binary=$baseline_build/apps/otfluid-run/otfluid-run
+      load=$(cut -d' ' -f1 /proc/loadavg)
+      t0=$(date +%s.%N)
+      code=0
+      "$binary" --out "$out/$which" --overwrite --quiet || code=$?
+      t1=$(date +%s.%N)
+      evaluations=$($python -c "import json,sys; print(json.load(open(sys.argv[1]))['solver_evaluations'])" "$out/$which/summary.json")
+      echo "$which,$k,$(echo "$t1 - $t0" | bc),$code,$evaluations,$load" >> "$results/default_scene_baseline.csv"
+    done
+  done
+  rm -rf "$out"
+  end
+fi
+
+# 9. Charts.
 $python "$root/benchmarks/plot.py" "$results" "$root/docs/img"
 echo "results in $results, charts in $root/docs/img" >&2
