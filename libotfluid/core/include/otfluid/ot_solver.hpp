@@ -52,10 +52,11 @@ constexpr std::string_view kind_of(NewtonLinearSolver) { return "Newton linear s
 struct SolverDef {
     OtMethod method = OtMethod::newton;
     DiagramBackend backend = DiagramBackend::cgal;
-    double tolerance = 1e-6;              // on max_i |area_i − λ_i| / λ_i, fluid cells and the air
+    double tolerance = 1e-4;              // on max_i |area_i − λ_i| / λ_i, fluid cells and the air; what a simulation
+                                          // step needs (docs/benchmarks.md, "The tolerance a scene needs")
     int max_evaluations = 500;            // diagrams built, rejected line-search trials included
     NewtonLinearSolver linear_solver = NewtonLinearSolver::cholesky;
-    int lbfgs_memory = 10;                // L-BFGS: number of stored correction pairs
+    int lbfgs_memory = 50;                // L-BFGS: number of stored correction pairs (2 N doubles each)
 
     friend bool operator==(const SolverDef&, const SolverDef&) = default;
 };
