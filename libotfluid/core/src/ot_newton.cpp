@@ -153,6 +153,10 @@ double relative_l2_error(const OtProblem& problem, const PowerDiagram& d) {
     return std::sqrt(sum);
 }
 
+// Above this many hidden cells at the start, Newton goes straight to the fallbacks (docs/math.md, (N7)): the
+// raising rounds mend a few hidden cells, not the clusters an impact hides.
+constexpr long max_hidden_to_raise = 10;
+
 // The diagram Newton starts from, with no empty cell (its Jacobian row would vanish): the given weights,
 // else those weights with the empty cells raised (N7, up to three times: raising one cell can empty
 // another), else the cold start, else equal weights (each distinct site lies in its own cell). Empty
@@ -173,7 +177,12 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
         result.start_had_empty_cells = true;
         double warm_mean = 0.0;
         for (const double w : weights) warm_mean += w / static_cast<double>(weights.size());
-        for (int attempt = 0; attempt < 3 && has_empty_cell(start.diagram) && result.evaluations < solver.max_evaluations;
+        // Raising cells one at a time mends a few hidden cells; a cluster of them (an impact) it does not, and
+        // the three rounds would cost three diagrams for nothing.
+        const auto hidden = std::count_if(start.diagram.cells.begin(), start.diagram.cells.end(),
+                                          [](const Cell& c) { return c.empty(); });
+        const int rounds = hidden <= max_hidden_to_raise ? 3 : 0;
+        for (int attempt = 0; attempt < rounds && has_empty_cell(start.diagram) && result.evaluations < solver.max_evaluations;
              ++attempt) {
             raise_empty_cells(problem, start.diagram, weights);
             start.diagram = problem.diagram(weights, result.profile);
