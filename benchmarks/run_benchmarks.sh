@@ -283,16 +283,22 @@ if wanted lbfgs-simulation; then
   # L-BFGS inside simulations: the README's example, and the presets with the newton/lbfgs switch.
   rm -f "$results/lbfgs_simulation.csv"
   begin lbfgs-simulation
-  for preset in drop two-drops; do sim --preset "$preset" --method lbfgs --out "$results/lbfgs_simulation.csv"; done
-  sim --preset two-drops --method lbfgs --set simulation.dt=0.002 --set simulation.steps=312 --out "$results/lbfgs_simulation.csv"
+  # A run that fails stops at its last good step: the table counts the steps completed.
+  for preset in drop two-drops; do
+    sim --preset "$preset" --method lbfgs --out "$results/lbfgs_simulation.csv" || echo "lbfgs $preset: failed" >&2
+  done
+  sim --preset two-drops --method lbfgs --set simulation.dt=0.002 --set simulation.steps=312 \
+    --out "$results/lbfgs_simulation.csv" || echo "lbfgs two-drops dt 0.002: failed" >&2
   end
 fi
 if wanted default-scene-baseline; then
   # The default scene as a whole process, alternating this build and f5c63f4's (built from
   # `git archive f5c63f4` by the same script, into build-bench/f5c63f4), 5 runs each.
+  # OTFLUID_BASELINE_RUN may name an otfluid-run already built from f5c63f4 instead.
   baseline_source=$root/build-bench/f5c63f4-source
   baseline_build=$root/build-bench/f5c63f4
-  if [[ ! -x $baseline_build/apps/otfluid-run/otfluid-run ]]; then
+  baseline_run=${OTFLUID_BASELINE_RUN:-$baseline_build/apps/otfluid-run/otfluid-run}
+  if [[ ! -x $baseline_run ]]; then
     rm -rf "$baseline_source" && mkdir -p "$baseline_source"
     git -C "$root" archive f5c63f4 | tar -x -C "$baseline_source"
     cmake -S "$baseline_source" -B "$baseline_build" -DCMAKE_BUILD_TYPE=Release -DOTFLUID_BUILD_TESTS=OFF >/dev/null
@@ -304,7 +310,7 @@ if wanted default-scene-baseline; then
   for k in 1 2 3 4 5; do
     for which in f5c63f4 this; do
       binary=$run
-      [[ $which == f5c63f4 ]] && binary=$baseline_build/apps/otfluid-run/otfluid-run
+      [[ $which == f5c63f4 ]] && binary=$baseline_run
       load=$(cut -d' ' -f1 /proc/loadavg)
       t0=$(date +%s.%N)
       code=0
