@@ -4,6 +4,7 @@
 //   otfluid-bench-solvers convergence --method newton --n 10000 --start cold --out conv.csv --history hist.csv
 //   otfluid-bench-solvers goal --n 100000 --tolerance 1e-6 --tolerance 1e-8 --out goals.csv
 //   otfluid-bench-solvers simulation --particles 10000 --steps 100 --tolerance 1e-8 --out steps.csv
+//   otfluid-bench-solvers simulation --preset drop --particles 0 --steps 0 --warm-start previous --out drop.csv
 //
 // Timing. OtResult's profile gives the phases of a whole solve, not each evaluation. `convergence` therefore
 // runs one solve to the finest tolerance (its error history gives the evaluations to every tolerance)
@@ -371,7 +372,7 @@ struct SimulationOptions {
     std::string preset = "dam-break";
     int particles = 10000;          // fluid.0.particles; 0: the preset's own count(s)
     long steps = 100;
-    double tolerance = 1e-8;        // the stepper's solver tolerance; 0: the preset's (the layout always uses the preset's)
+    double tolerance = 0.0;         // the stepper's solver tolerance; 0: the preset's (the layout always uses the preset's)
     std::string warm_start = "predicted";
     double max_cfl = -1.0;          // < 0: the preset's simulation.max_cfl
     std::string method;             // empty: the preset's solver.method

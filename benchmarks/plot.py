@@ -451,9 +451,32 @@ goals = read("step_goals.csv")
 if goals:
     out.append("### Diagrams per step as the presets run (and the dam break at 10 000 particles, 2 threads)\n")
     out.append("| preset | particles | steps | diagrams per step mean / median / max | steps with hidden cells at the "
-               "start | ms per step median (steps 10 on) |")
-    out.append("|---|---|---|---|---|---|")
+               "start: count, their share of the diagrams | other steps: diagrams per step | rejected damping trials: "
+               "all / in steps with hidden cells | ms per step median (steps 10 on) |")
+    out.append("|---|---|---|---|---|---|---|---|")
     for (preset, particles), run in runs_of(goals, "preset", "particles").items():
+        mean, median, worst = diagram_stats(run)
+        hidden = [r for r in run if r["start_had_empty_cells"] == "1"]
+        others = [int(r["evaluations"]) for r in run if r["start_had_empty_cells"] != "1"]
+        share = sum(int(r["evaluations"]) for r in hidden) / sum(int(r["evaluations"]) for r in run)
+        rejected = sum(int(r["rejected_steps"]) for r in run)
+        rejected_hidden = sum(int(r["rejected_steps"]) for r in hidden)
+        ms = statistics.median(float(r["step_ms"]) for r in run[9:])
+        out.append(f"| {preset} | {particles} | {len(run)} | {mean:.2f} / {median:g} / {worst} | {len(hidden)}, "
+                   f"{100 * share:.0f} % | {statistics.mean(others):.2f} | {rejected} / {rejected_hidden} | {ms:.1f} |")
+    out.append("")
+
+baseline_goals = sorted(RESULTS.glob("step_goals_f5c63f4_*.csv"))
+if baseline_goals:
+    out.append("### The same at f5c63f4 (tolerance 1e-6, previous weights as the warm start)\n")
+    out.append("| preset | particles | steps | diagrams per step mean / median / max | steps with hidden cells at the start "
+               "| ms per step median (steps 10 on) |")
+    out.append("|---|---|---|---|---|---|")
+    for path in baseline_goals:
+        preset, particles = path.stem[len("step_goals_f5c63f4_"):].rsplit("_", 1)
+        run = read(path.name)
+        if not run:
+            continue
         mean, median, worst = diagram_stats(run)
         hidden = sum(r["start_had_empty_cells"] == "1" for r in run)
         ms = statistics.median(float(r["step_ms"]) for r in run[9:])

@@ -237,7 +237,7 @@ fi
 
 # 8. A simulation step in few diagrams (docs/benchmarks.md, "Simulation steps: warm starts, sub-steps, the
 #    tolerance"): one thread (the presets have 1000 particles, below the parallel loops' threshold).
-sim() { "$bench" --threads 1 simulation --particles 0 --steps 0 --tolerance 0 "$@"; }
+sim() { "$bench" --threads 1 simulation --particles 0 --steps 0 "$@"; }
 if wanted warm-starts; then
   # What each solve starts from, at the presets' own tolerance and dt.
   rm -f "$results/warm_starts.csv"
@@ -276,7 +276,30 @@ if wanted step-goals; then
   rm -f "$results/step_goals.csv"
   begin step-goals
   for preset in drop dam-break two-drops; do sim --preset "$preset" --out "$results/step_goals.csv"; done
-  "$bench" --threads 2 simulation --preset dam-break --particles 10000 --steps 100 --tolerance 0 --out "$results/step_goals.csv"
+  "$bench" --threads 2 simulation --preset dam-break --particles 10000 --steps 100 --out "$results/step_goals.csv"
+  end
+fi
+if wanted step-goals-baseline; then
+  # The same at f5c63f4 (its presets' tolerance 1e-6, the previous weights as warm start), with its own
+  # benchmark program (OTFLUID_BASELINE_BENCH, or built from `git archive f5c63f4` into build-bench/f5c63f4).
+  # Its CSV has no preset column: one file per run.
+  baseline_bench=${OTFLUID_BASELINE_BENCH:-$root/build-bench/f5c63f4/benchmarks/otfluid-bench-solvers}
+  if [[ ! -x $baseline_bench ]]; then
+    rm -rf "$root/build-bench/f5c63f4-source" && mkdir -p "$root/build-bench/f5c63f4-source"
+    git -C "$root" archive f5c63f4 | tar -x -C "$root/build-bench/f5c63f4-source"
+    cmake -S "$root/build-bench/f5c63f4-source" -B "$root/build-bench/f5c63f4" -DCMAKE_BUILD_TYPE=Release \
+      -DOTFLUID_BUILD_TESTS=OFF >/dev/null
+    cmake --build "$root/build-bench/f5c63f4" -j2 --target otfluid-bench-solvers otfluid-run
+    baseline_bench=$root/build-bench/f5c63f4/benchmarks/otfluid-bench-solvers
+  fi
+  rm -f "$results"/step_goals_f5c63f4_*.csv
+  begin step-goals-baseline
+  base() { "$baseline_bench" --threads "$1" simulation --preset "$2" --particles "$3" --steps "$4" --tolerance 1e-6 \
+             --out "$results/step_goals_f5c63f4_$2_$3.csv"; }
+  base 1 drop 1000 200
+  base 1 dam-break 1000 300
+  base 1 two-drops 500 250
+  base 2 dam-break 10000 100
   end
 fi
 if wanted lbfgs-simulation; then
