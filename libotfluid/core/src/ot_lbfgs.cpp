@@ -52,7 +52,7 @@ double objective(const std::vector<double>& x, std::vector<double>& gradient, vo
             ctx.weights[i] = x[i] * ctx.scale[i];
         }
         // The first call is at the start, whose diagram was built to find the scaling.
-        const bool at_start = ctx.evaluations == 1 && !ctx.start_z.empty() && x == ctx.start_z;
+        const bool at_start = !ctx.start_z.empty() && x == ctx.start_z;
         PowerDiagram diagram = at_start ? std::move(ctx.start_diagram) : p.diagram(ctx.weights, ctx.profile);
         ctx.start_z.clear();
         if (!at_start) ++ctx.evaluations;
@@ -110,10 +110,25 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
     ctx.problem = &problem;
     ctx.weights.resize(n);
     // The starting diagram gives the scaling (T5) and is NLopt's first evaluation.
+    const auto has_empty_cell = [](const PowerDiagram& d) {
+        return std::any_of(d.cells.begin(), d.cells.end(), [](const Cell& c) { return c.empty(); });
+    };
     ctx.start_diagram = problem.diagram(weights, ctx.profile);
     ctx.evaluations = 1;
-    ctx.start_had_empty_cells = std::any_of(ctx.start_diagram.cells.begin(), ctx.start_diagram.cells.end(),
-                                            [](const Cell& c) { return c.empty(); });
+    ctx.start_had_empty_cells = has_empty_cell(ctx.start_diagram);
+    // A hidden cell's weight has a gradient but no curvature until the cell reappears, and L-BFGS crawls
+    // there: after an impact in drop, 576 evaluations from the predicted start against 173 from equal
+    // weights at its mean. Equal weights hide no cell (N7); with air at the start's mean, without at 0.
+    if (ctx.start_had_empty_cells && problem.solver().max_evaluations > 1) {
+        double mean = 0.0;
+        for (const double w : weights) mean += w / static_cast<double>(n);
+        const bool free_surface = problem.def->free_surface;
+        if (!free_surface || mean > 0.0) {
+            weights.assign(n, free_surface ? mean : 0.0);
+            ctx.start_diagram = problem.diagram(weights, ctx.profile);
+            ++ctx.evaluations;
+        }
+    }
     const std::vector<double> diagonal = jacobian_diagonal(problem, ctx.start_diagram, weights);
     ctx.scale.resize(n);
     for (std::size_t i = 0; i < n; ++i) ctx.scale[i] = problem.mean_target / std::sqrt(diagonal[i]);
