@@ -410,7 +410,7 @@ int run_simulation(const SimulationOptions& o) {
     CsvOut out(o.out, "particles,step,status,evaluations,newton_steps,solve_ms,error,step_ms,threads,"
                       "start_had_empty_cells,start_error,step_sizes,mean_move_h,max_move_h,"
                       "preset,tolerance,warm_start,max_cfl,method,substeps,predict_ms,rejected_steps,com_x,com_y,"
-                      "kinetic_energy,potential_energy,front_x,max_drift_h,refine");
+                      "kinetic_energy,potential_energy,front_x,max_drift_h,refine,dt");
     std::vector<Vec2> before = stepper.state().positions;
     int evaluations = 0, substeps = 0, rejected = 0;
     double solve_ms = 0.0, predict_ms = 0.0, step_ms = 0.0;
@@ -453,7 +453,7 @@ int run_simulation(const SimulationOptions& o) {
                  o.warm_start, number(sim.stepper.max_cfl), std::string(to_string(sim.stepper.solver.method)),
                  std::to_string(substeps), number(predict_ms), std::to_string(rejected), format_double(com.x),
                  format_double(com.y), format_double(e.kinetic), format_double(e.potential), format_double(front),
-                 number(drift), std::to_string(o.refine)});
+                 number(drift), std::to_string(o.refine), format_double(sim.stepper.dt * o.refine)});
         before = stepper.state().positions;
         evaluations = substeps = rejected = 0;
         solve_ms = predict_ms = step_ms = 0.0;

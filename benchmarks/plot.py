@@ -316,10 +316,12 @@ if threads:
 # --- simulation steps: warm starts, tolerance, sub-steps (issue 9) --------------------------------------
 CELL = {"drop": 0.00841, "course": 0.00841, "dam-break": 0.0155, "two-drops": 0.00951, "tank": 0.02,
         "rayleigh-taylor": 0.0224}   # cell sizes h = sqrt(λ) of the presets (docs/scenes.md)
-# Errors are taken over the whole run, except the dam break's: after step 150 its wave breaks on the right
-# wall, and from there runs that differ only at round-off drift apart (tolerance.csv shows it); its first
-# 150 steps measure the solver, the rest the flow's sensitivity.
-WINDOW = {"dam-break": 150}
+# Errors are taken over a window of steps: by default the whole run; for the tolerance study, the longest
+# start of the run over which the 1e-8 run stays within 10⁻⁴ of the time-step error of the 1e-10 run. Past
+# it (the dam break's wave breaking on the wall, the second drop landing in the first one's wave, the
+# Rayleigh–Taylor fingers) runs that differ only at round-off drift apart, and the errors measure the flow's
+# sensitivity rather than the solver.
+WINDOW = {}
 
 
 def runs_of(rows, *keys):
@@ -363,10 +365,47 @@ if warm:
                    f"{start_error:.2g} | {rejected} |")
     out.append("")
 
+def prefix_errors(run, reference, preset):
+    """Running maxima of the two errors of path_errors, step by step (the errors over each window 1..n)."""
+    energy = float(reference[0]["kinetic_energy"]) + float(reference[0]["potential_energy"])
+    com, ke, out = 0.0, 0.0, []
+    for r, q in zip(run, reference):
+        com = max(com, math.hypot(float(r["com_x"]) - float(q["com_x"]), float(r["com_y"]) - float(q["com_y"])) / CELL[preset])
+        ke = max(ke, abs(float(r["kinetic_energy"]) - float(q["kinetic_energy"])) / energy)
+        out.append((com, ke))
+    return out
+
+
 tolerance = read("tolerance.csv")
 if tolerance:
     by_run = runs_of(tolerance, "preset", "tolerance", "refine")
     presets = list(dict.fromkeys(r["preset"] for r in tolerance))
+    choice = []
+    for preset in presets:
+        reference, tight, halved = (by_run.get((preset, t, k)) for t, k in (("1e-10", "1"), ("1e-08", "1"), ("1e-10", "2")))
+        if not (reference and tight and halved):
+            continue
+        steps = [n + 1 for n, (a, b) in enumerate(zip(prefix_errors(tight, reference, preset), prefix_errors(halved, reference, preset)))
+                 if a[0] <= 1e-4 * b[0] and a[1] <= 1e-4 * b[1]]
+        WINDOW[preset] = steps[-1] if steps else 1
+        # The loosest tolerance whose errors stay below a tenth of the time-step error over the window.
+        dt_com, dt_ke = path_errors(halved, reference, preset)
+        meets = [float(k[1]) for k in by_run if k[0] == preset and k[2] == "1" and k[1] != "1e-10"
+                 and all(e <= 0.1 * d for e, d in zip(path_errors(by_run[k], reference, preset), (dt_com, dt_ke)))]
+        loosest = max(meets) if meets else None
+        # Only a tolerance all tighter ones also meet counts (errors need not fall monotonically).
+        tolerances = sorted(float(k[1]) for k in by_run if k[0] == preset and k[2] == "1" and k[1] != "1e-10")
+        for t in tolerances:
+            if t in meets and all(u in meets for u in tolerances if u < t):
+                loosest = t
+        choice.append(f"| {preset} | steps 1–{WINDOW[preset]} of {len(reference)} | {dt_com:.2g} h, {100 * dt_ke:.2g} % | "
+                      f"{'%g' % loosest if loosest else 'none'} |")
+    out.append("### The loosest tolerance whose errors stay below a tenth of the time step's (over the window where "
+               "the 1e-8 and 1e-10 runs agree to 10⁻⁴ of it)\n")
+    out.append("| preset | window | time-step error (dt vs dt/2): centre of mass, kinetic energy | loosest tolerance |")
+    out.append("|---|---|---|---|")
+    out.extend(choice)
+    out.append("")
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
     out.append("### The tolerance a scene needs (errors against the tolerance-1e-10 run; dt/2: the same at half the "
                "time step, the time-discretisation error)\n")
@@ -488,10 +527,15 @@ if lbfgs_sim:
     out.append("### L-BFGS inside simulations\n")
     out.append("| preset | dt | steps completed | diagrams per step mean / median / max |")
     out.append("|---|---|---|---|")
-    for key, run in runs_of(lbfgs_sim, "preset", "max_cfl", "tolerance").items():
+    runs = []   # in file order; a run starts at step 1 (runs of the same preset differ in their overrides)
+    for r in lbfgs_sim:
+        if r["step"] == "1":
+            runs.append([])
+        runs[-1].append(r)
+    for run in runs:
         mean, median, worst = diagram_stats(run)
-        dt = "0.002" if len(run) == 312 else "preset"
-        out.append(f"| {key[0]} | {dt} | {len(run)} | {mean:.1f} / {median:g} / {worst} |")
+        dt = run[0].get("dt", "")
+        out.append(f"| {run[0]['preset']} | {dt} | {len(run)} | {mean:.1f} / {median:g} / {worst} |")
     out.append("")
 
 baseline = read("default_scene_baseline.csv")

@@ -310,8 +310,12 @@ if wanted lbfgs-simulation; then
   for preset in drop two-drops; do
     sim --preset "$preset" --method lbfgs --out "$results/lbfgs_simulation.csv" || echo "lbfgs $preset: failed" >&2
   done
-  sim --preset two-drops --method lbfgs --set simulation.dt=0.002 --set simulation.steps=312 \
+  # The README's examples with L-BFGS: two-drops at dt = 0.002 (its preset's 250 steps) and the dam break
+  # for 400 steps.
+  sim --preset two-drops --method lbfgs --set simulation.dt=0.002 \
     --out "$results/lbfgs_simulation.csv" || echo "lbfgs two-drops dt 0.002: failed" >&2
+  sim --preset dam-break --method lbfgs --set simulation.steps=400 \
+    --out "$results/lbfgs_simulation.csv" || echo "lbfgs dam-break 400 steps: failed" >&2
   end
 fi
 if wanted default-scene-baseline; then

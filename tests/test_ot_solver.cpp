@@ -362,6 +362,30 @@ TEST_CASE("a warm start after a small move costs fewer evaluations than a cold s
     }
 }
 
+TEST_CASE("L-BFGS replaces a start that hides cells by equal weights at its mean", "[ot][lbfgs]") {
+    const std::size_t n = 400;
+    const auto sites = random_sites(n, 71);
+    const auto targets = uniform_targets(n, 0.5);
+    const OtDef def = make_def(OtMethod::lbfgs, true, 1e-5);
+    // Every fourth weight far below its neighbours': those cells are hidden at the start.
+    std::vector<double> start = cold_start_weights(targets, true);
+    for (std::size_t i = 0; i < n; i += 4) start[i] *= 0.01;
+    DiagramDef d;
+    d.air_weight = 0.0;
+    const PowerDiagram at_start = compute_power_diagram(sites, start, d);
+    REQUIRE(std::any_of(at_start.cells.begin(), at_start.cells.end(), [](const Cell& c) { return c.empty(); }));
+    double mean = 0.0;
+    for (double w : start) mean += w / static_cast<double>(n);
+    const PowerDiagram equal = compute_power_diagram(sites, std::vector<double>(n, mean), d);
+    const OtResult r = solve_ot(sites, targets, def, start);
+    REQUIRE(r.converged());
+    CHECK(r.start_had_empty_cells);
+    // The first point NLopt evaluated is the equal-weights one, and its diagram was built once more.
+    REQUIRE_FALSE(r.error_history.empty());
+    CHECK(r.error_history.front() == max_relative_area_error(equal, targets, true));
+    CHECK(r.evaluations == static_cast<int>(r.error_history.size()) + 1);
+}
+
 TEST_CASE("Newton reaches 1e-10 from a cold start with order of convergence at least 1.5", "[ot][newton]") {
     for (const std::size_t n : {1000, 10000}) {
         for (const bool clustered : {false, true}) {

@@ -111,6 +111,24 @@ TEST_CASE("the predicted warm start begins a free-falling drop's solves closer t
     CHECK(evaluations[1] <= evaluations[0]);
 }
 
+TEST_CASE("L-BFGS steps a drop through its impact", "[stepper][lbfgs]") {
+    // The impact hides cells at the starts of the solves, which L-BFGS must get past (docs/math.md, (T5)).
+    // At the preset's 1000 particles it once ran out of evaluations (benchmarks: lbfgs-simulation).
+    const std::vector<std::string> small{"fluid.0.particles=200", "solver.method=lbfgs"};
+    const Simulation sim = make_simulation(preset_scene("drop", small));
+    Stepper s(sim.stepper, sim.state);
+    REQUIRE(s.initial_report().ok());
+    bool hidden = false;
+    for (int k = 0; k < 170; ++k) {
+        const StepReport r = s.step();
+        INFO("step " << r.step << ": " << r.message);
+        REQUIRE(r.ok());
+        hidden = hidden || s.solve().start_had_empty_cells;
+    }
+    CHECK(hidden);                      // the impact did hide cells
+    CHECK(s.centre_of_mass().y < 0.3);  // and the drop is on the floor
+}
+
 TEST_CASE("walls mirror the position and reverse the normal velocity times the restitution", "[stepper]") {
     const double dt = 0.01;
     // Heading down fast enough to cross the floor in one step.

@@ -110,16 +110,17 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
     ctx.problem = &problem;
     ctx.weights.resize(n);
     // The starting diagram gives the scaling (T5) and is NLopt's first evaluation.
-    const auto has_empty_cell = [](const PowerDiagram& d) {
-        return std::any_of(d.cells.begin(), d.cells.end(), [](const Cell& c) { return c.empty(); });
-    };
     ctx.start_diagram = problem.diagram(weights, ctx.profile);
     ctx.evaluations = 1;
-    ctx.start_had_empty_cells = has_empty_cell(ctx.start_diagram);
+    ctx.start_had_empty_cells = std::any_of(ctx.start_diagram.cells.begin(), ctx.start_diagram.cells.end(),
+                                            [](const Cell& c) { return c.empty(); });
     // A hidden cell's weight has a gradient but no curvature until the cell reappears, and L-BFGS crawls
     // there: after an impact in drop, 576 evaluations from the predicted start against 173 from equal
     // weights at its mean. Equal weights hide no cell (N7); with air at the start's mean, without at 0.
-    if (ctx.start_had_empty_cells && problem.solver().max_evaluations > 1) {
+    // A start that hides a few cells (a warm start after a small move) is still worth more than them.
+    const auto hidden = std::count_if(ctx.start_diagram.cells.begin(), ctx.start_diagram.cells.end(),
+                                      [](const Cell& c) { return c.empty(); });
+    if (static_cast<double>(hidden) > 0.01 * static_cast<double>(n) && problem.solver().max_evaluations > 1) {
         double mean = 0.0;
         for (const double w : weights) mean += w / static_cast<double>(n);
         const bool free_surface = problem.def->free_surface;
