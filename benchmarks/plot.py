@@ -350,12 +350,33 @@ def diagram_stats(run):
     return statistics.mean(e), statistics.median(e), max(e)
 
 
+def cost_axes(ax, ylabel, log):
+    """An axis of some error against the mean diagrams per step."""
+    if log:
+        ax.set_yscale("log")
+    ax.set_xlabel("diagrams per step (mean)")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def save_figure(fig, name):
+    fig.tight_layout()
+    fig.savefig(IMAGES / name, dpi=110)
+    plt.close(fig)
+
+
+def table(title, columns):
+    """A markdown table's title, header and rule; the rows follow with out.append."""
+    out.append(f"### {title}\n")
+    out.append("| " + " | ".join(columns) + " |")
+    out.append("|" + "---|" * len(columns))
+
+
 warm = read("warm_starts.csv")
 if warm:
-    out.append("### What each solve starts from (presets at their own tolerance and dt)\n")
-    out.append("| preset | warm start | diagrams per step: mean / median / max | steps starting with hidden cells | "
-               "median start error | rejected damping trials |")
-    out.append("|---|---|---|---|---|---|")
+    table("What each solve starts from (presets at their own tolerance and dt)",
+          ["preset", "warm start", "diagrams per step: mean / median / max", "steps starting with hidden cells",
+           "median start error", "rejected damping trials"])
     for (preset, start), run in runs_of(warm, "preset", "warm_start").items():
         mean, median, worst = diagram_stats(run)
         hidden = sum(r["start_had_empty_cells"] == "1" for r in run)
@@ -400,18 +421,16 @@ if tolerance:
                 loosest = t
         choice.append(f"| {preset} | steps 1–{WINDOW[preset]} of {len(reference)} | {dt_com:.2g} h, {100 * dt_ke:.2g} % | "
                       f"{'%g' % loosest if loosest else 'none'} |")
-    out.append("### The loosest tolerance whose errors stay below a tenth of the time step's (over the window where "
-               "the 1e-8 and 1e-10 runs agree to 10⁻⁴ of it)\n")
-    out.append("| preset | window | time-step error (dt vs dt/2): centre of mass, kinetic energy | loosest tolerance |")
-    out.append("|---|---|---|---|")
+    table("The loosest tolerance whose errors stay below a tenth of the time step's (over the window where the "
+          "1e-8 and 1e-10 runs agree to 10⁻⁴ of it)",
+          ["preset", "window", "time-step error (dt vs dt/2): centre of mass, kinetic energy", "loosest tolerance"])
     out.extend(choice)
     out.append("")
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
-    out.append("### The tolerance a scene needs (errors against the tolerance-1e-10 run; dt/2: the same at half the "
-               "time step, the time-discretisation error)\n")
-    out.append("| preset | tolerance | diagrams per step mean / max | centre of mass (h) | kinetic energy (of the energy) | "
-               "final drift (h) | final KE / PE |")
-    out.append("|---|---|---|---|---|---|---|")
+    table("The tolerance a scene needs (errors against the tolerance-1e-10 run; dt/2: the same at half the time "
+          "step, the time-discretisation error)",
+          ["preset", "tolerance", "diagrams per step mean / max", "centre of mass (h)", "kinetic energy (of the energy)",
+           "final drift (h)", "final KE / PE"])
     for colour, preset in zip(plt.rcParams["axes.prop_cycle"].by_key()["color"], presets):
         reference = by_run.get((preset, "1e-10", "1"))
         if not reference:
@@ -437,24 +456,18 @@ if tolerance:
                 if p[3] in ("0.01", "0.0001", "1e-06", "1e-08"):
                     ax.annotate(p[3], (p[0], max(p[k], 1e-12)), fontsize=7, xytext=(3, 3), textcoords="offset points")
     for ax, name in zip(axes, ("centre-of-mass path error (cell sizes)", "kinetic energy error (fraction of the energy)")):
-        ax.set_yscale("log")
-        ax.set_xlabel("diagrams per step (mean)")
-        ax.set_ylabel(name)
-        ax.grid(True, which="both", alpha=0.3)
+        cost_axes(ax, name, log=True)
     axes[0].legend(fontsize=8)
     fig.suptitle("Physical error against cost, solver tolerance 1e-2 … 1e-8 (dotted: the time-step error, dt vs dt/2)")
-    fig.tight_layout()
-    fig.savefig(IMAGES / "tolerance_error_vs_diagrams.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, "tolerance_error_vs_diagrams.png")
     out.append("")
 
 cfl = read("max_cfl.csv")
 if cfl:
     by_run = runs_of(cfl, "preset", "max_cfl", "refine")
-    out.append("### Sub-steps: cost and accuracy (errors against the run at dt/8)\n")
-    out.append("| preset | max_cfl | diagrams per step mean / max | sub-steps per step mean / max | centre of mass (h) | "
-               "kinetic energy (of the energy) |")
-    out.append("|---|---|---|---|---|---|")
+    table("Sub-steps: cost and accuracy (errors against the run at dt/8)",
+          ["preset", "max_cfl", "diagrams per step mean / max", "sub-steps per step mean / max", "centre of mass (h)",
+           "kinetic energy (of the energy)"])
     fig, ax = plt.subplots(figsize=(7, 4.8))
     for preset in dict.fromkeys(r["preset"] for r in cfl):
         reference = by_run.get((preset, "0", "8"))
@@ -476,23 +489,18 @@ if cfl:
         line, = ax.plot([p[0] for p in points], [p[1] for p in points], "o-", label=preset)
         for p in points:
             ax.annotate(p[2], (p[0], p[1]), fontsize=7, xytext=(3, 3), textcoords="offset points", color=line.get_color())
-    ax.set_xlabel("diagrams per step (mean)")
-    ax.set_ylabel("centre-of-mass path error against dt/8 (cell sizes)")
+    cost_axes(ax, "centre-of-mass path error against dt/8 (cell sizes)", log=False)
     ax.set_title("simulation.max_cfl: off, 2, 1, 0.5, 0.25")
-    ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(IMAGES / "max_cfl_error_vs_diagrams.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, "max_cfl_error_vs_diagrams.png")
     out.append("")
 
 goals = read("step_goals.csv")
 if goals:
-    out.append("### Diagrams per step as the presets run (and the dam break at 10 000 particles, 2 threads)\n")
-    out.append("| preset | particles | steps | diagrams per step mean / median / max | steps with hidden cells at the "
-               "start: count, their share of the diagrams | other steps: diagrams per step | rejected damping trials: "
-               "all / in steps with hidden cells | ms per step median (steps 10 on) |")
-    out.append("|---|---|---|---|---|---|---|---|")
+    table("Diagrams per step as the presets run (and the dam break at 10 000 particles, 2 threads)",
+          ["preset", "particles", "steps", "diagrams per step mean / median / max",
+           "steps with hidden cells at the start: count, their share of the diagrams", "other steps: diagrams per step",
+           "rejected damping trials: all / in steps with hidden cells", "ms per step median (steps 10 on)"])
     for (preset, particles), run in runs_of(goals, "preset", "particles").items():
         mean, median, worst = diagram_stats(run)
         hidden = [r for r in run if r["start_had_empty_cells"] == "1"]
@@ -507,10 +515,9 @@ if goals:
 
 baseline_goals = sorted(RESULTS.glob("step_goals_f5c63f4_*.csv"))
 if baseline_goals:
-    out.append("### The same at f5c63f4 (tolerance 1e-6, previous weights as the warm start)\n")
-    out.append("| preset | particles | steps | diagrams per step mean / median / max | steps with hidden cells at the start "
-               "| ms per step median (steps 10 on) |")
-    out.append("|---|---|---|---|---|---|")
+    table("The same at f5c63f4 (tolerance 1e-6, previous weights as the warm start)",
+          ["preset", "particles", "steps", "diagrams per step mean / median / max", "steps with hidden cells at the start",
+           "ms per step median (steps 10 on)"])
     for path in baseline_goals:
         preset, particles = path.stem[len("step_goals_f5c63f4_"):].rsplit("_", 1)
         run = read(path.name)
@@ -524,9 +531,7 @@ if baseline_goals:
 
 lbfgs_sim = read("lbfgs_simulation.csv")
 if lbfgs_sim:
-    out.append("### L-BFGS inside simulations\n")
-    out.append("| preset | dt | steps completed | diagrams per step mean / median / max |")
-    out.append("|---|---|---|---|")
+    table("L-BFGS inside simulations", ["preset", "dt", "steps completed", "diagrams per step mean / median / max"])
     runs = []   # in file order; a run starts at step 1 (runs of the same preset differ in their overrides)
     for r in lbfgs_sim:
         if r["step"] == "1":
@@ -540,9 +545,8 @@ if lbfgs_sim:
 
 baseline = read("default_scene_baseline.csv")
 if baseline:
-    out.append("### The default scene against f5c63f4, alternating runs (whole process)\n")
-    out.append("| build | runs | median seconds | min / max | diagram evaluations | exit codes |")
-    out.append("|---|---|---|---|---|---|")
+    table("The default scene against f5c63f4, alternating runs (whole process)",
+          ["build", "runs", "median seconds", "min / max", "diagram evaluations", "exit codes"])
     medians = {}
     for which in ("f5c63f4", "this"):
         rows = [r for r in baseline if r["build"] == which]

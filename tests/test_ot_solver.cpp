@@ -48,6 +48,25 @@ double max_abs_difference(const std::vector<double>& a, const std::vector<double
     return d;
 }
 
+// Random sites and weights that are no solution, with their diagram: with air, radii around the cell size,
+// so that some disks are cut by neighbours, some by the box and some are whole.
+struct RandomDiagram {
+    std::vector<Vec2> sites;
+    std::vector<double> weights;
+    DiagramDef def;
+    PowerDiagram diagram;
+};
+RandomDiagram random_diagram(std::size_t n, std::uint64_t seed, bool air) {
+    RandomDiagram r;
+    r.sites = random_sites(n, seed);
+    test::Random random(seed + 1);
+    r.weights.resize(n);
+    for (double& w : r.weights) w = random.uniform(air ? 0.15 : 0.0, air ? 0.5 : 1.0) / static_cast<double>(n);
+    if (air) r.def.air_weight = 0.0;
+    r.diagram = compute_power_diagram(r.sites, r.weights, r.def);
+    return r;
+}
+
 }  // namespace
 
 TEST_CASE("the dual's gradient matches central finite differences", "[ot][dual]") {
@@ -104,14 +123,8 @@ TEST_CASE("the area Jacobian matches finite differences of the areas", "[ot][new
     for (const bool air : {false, true}) {
         DYNAMIC_SECTION((air ? "with air" : "without air")) {
             const std::size_t n = 50;
-            const auto sites = random_sites(n, 31);
-            test::Random random(32);
-            std::vector<double> weights(n);
-            // With air: radii around the cell size, so that some disks are cut by neighbours, some by the box.
-            for (double& w : weights) w = random.uniform(air ? 0.15 : 0.0, air ? 0.5 : 1.0) / static_cast<double>(n);
-            DiagramDef d;
-            if (air) d.air_weight = 0.0;
-            const PowerDiagram diagram = compute_power_diagram(sites, weights, d);
+            const RandomDiagram input = random_diagram(n, 31, air);
+            const auto& [sites, weights, d, diagram] = input;
             std::map<std::pair<int, int>, double> jacobian;
             for (const JacobianEntry& e : area_jacobian(diagram, sites, weights, air)) jacobian[{e.row, e.col}] += e.value;
             // The cases the issue names are present: cells on the box, disks cut by neighbours.
@@ -148,14 +161,9 @@ TEST_CASE("the area change of site moves matches finite differences of the areas
     for (const bool air : {false, true}) {
         DYNAMIC_SECTION((air ? "with air" : "without air")) {
             const std::size_t n = 50;
-            const auto sites = random_sites(n, 41);
-            test::Random random(42);
-            std::vector<double> weights(n);
-            // As for the weight Jacobian: with air, some disks cut by neighbours, some by the box, some whole.
-            for (double& w : weights) w = random.uniform(air ? 0.15 : 0.0, air ? 0.5 : 1.0) / static_cast<double>(n);
-            DiagramDef d;
-            if (air) d.air_weight = 0.0;
-            const PowerDiagram diagram = compute_power_diagram(sites, weights, d);
+            const RandomDiagram input = random_diagram(n, 41, air);
+            const auto& [sites, weights, d, diagram] = input;
+            test::Random random(43);
             std::size_t arcs = 0;
             for (const Cell& c : diagram.cells) arcs += c.arc_length > 0.0;
             if (air) CHECK(arcs > n / 2);

@@ -56,7 +56,7 @@ struct SolverDef {
                                           // step needs (docs/benchmarks.md, "The tolerance a scene needs")
     int max_evaluations = 500;            // diagrams built, rejected line-search trials included
     NewtonLinearSolver linear_solver = NewtonLinearSolver::cholesky;
-    int lbfgs_memory = 50;                // L-BFGS: number of stored correction pairs (2 N doubles each)
+    int lbfgs_memory = 100;               // L-BFGS: number of stored correction pairs (2 N doubles each)
 
     friend bool operator==(const SolverDef&, const SolverDef&) = default;
 };
