@@ -9,6 +9,7 @@ Needs matplotlib (the system Python has it; run with /usr/bin/python3).
 """
 import csv
 import json
+import math
 import statistics
 import sys
 from collections import defaultdict
@@ -411,6 +412,253 @@ if threads:
     out.append("|---|---|---|---|")
     for r in threads:
         out.append(f"| {r['threads']} | {r['repeat']} | {float(r['seconds']):.2f} | {r['load_1min_before']} |")
+    out.append("")
+
+# --- simulation steps: warm starts, tolerance, sub-steps (issue 9) --------------------------------------
+CELL = {"drop": 0.00841, "course": 0.00841, "dam-break": 0.0155, "two-drops": 0.00951, "tank": 0.02,
+        "rayleigh-taylor": 0.0224}   # cell sizes h = sqrt(λ) of the presets (docs/scenes.md)
+# Errors are taken over a window of steps: by default the whole run; for the tolerance study, the longest
+# start of the run over which the 1e-8 run stays within 10⁻⁴ of the time-step error of the 1e-10 run. Past
+# it (the dam break's wave breaking on the wall, the second drop landing in the first one's wave, the
+# Rayleigh–Taylor fingers) runs that differ only at round-off drift apart, and the errors measure the flow's
+# sensitivity rather than the solver.
+WINDOW = {}
+
+
+def runs_of(rows, *keys):
+    grouped = defaultdict(list)
+    for r in rows:
+        grouped[tuple(r[k] for k in keys)].append(r)
+    return grouped
+
+
+def path_errors(run, reference, preset):
+    """Largest centre-of-mass distance (in cell sizes) and kinetic-energy difference (as a fraction of the
+    reference's total energy at its first row, so that a fluid at rest has a scale too) over the window,
+    rows matched by step."""
+    window = WINDOW.get(preset, len(reference))
+    ref = {int(r["step"]): r for r in reference[:window]}
+    rows = [r for r in run if int(r["step"]) in ref]
+    k_max = float(reference[0]["kinetic_energy"]) + float(reference[0]["potential_energy"])
+    com = max(math.hypot(float(r["com_x"]) - float(ref[int(r["step"])]["com_x"]),
+                         float(r["com_y"]) - float(ref[int(r["step"])]["com_y"])) for r in rows) / CELL[preset]
+    ke = max(abs(float(r["kinetic_energy"]) - float(ref[int(r["step"])]["kinetic_energy"])) for r in rows) / k_max
+    return com, ke
+
+
+def diagram_stats(run):
+    e = [int(r["evaluations"]) for r in run]
+    return statistics.mean(e), statistics.median(e), max(e)
+
+
+def cost_axes(ax, ylabel, log):
+    """An axis of some error against the mean diagrams per step."""
+    if log:
+        ax.set_yscale("log")
+    ax.set_xlabel("diagrams per step (mean)")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def save_figure(fig, name):
+    fig.tight_layout()
+    fig.savefig(IMAGES / name, dpi=110)
+    plt.close(fig)
+
+
+def table(title, columns):
+    """A markdown table's title, header and rule; the rows follow with out.append."""
+    out.append(f"### {title}\n")
+    out.append("| " + " | ".join(columns) + " |")
+    out.append("|" + "---|" * len(columns))
+
+
+warm = read("warm_starts.csv")
+if warm:
+    table("What each solve starts from (presets at their own tolerance and dt)",
+          ["preset", "warm start", "diagrams per step: mean / median / max", "steps starting with hidden cells",
+           "median start error", "rejected damping trials"])
+    for (preset, start), run in runs_of(warm, "preset", "warm_start").items():
+        mean, median, worst = diagram_stats(run)
+        hidden = sum(r["start_had_empty_cells"] == "1" for r in run)
+        start_error = statistics.median(float(r["start_error"]) for r in run if r["start_error"])
+        rejected = sum(int(r["rejected_steps"]) for r in run)
+        out.append(f"| {preset} | {start} | {mean:.2f} / {median:g} / {worst} | {hidden} of {len(run)} | "
+                   f"{start_error:.2g} | {rejected} |")
+    out.append("")
+
+def prefix_errors(run, reference, preset):
+    """Running maxima of the two errors of path_errors, step by step (the errors over each window 1..n)."""
+    energy = float(reference[0]["kinetic_energy"]) + float(reference[0]["potential_energy"])
+    com, ke, out = 0.0, 0.0, []
+    for r, q in zip(run, reference):
+        com = max(com, math.hypot(float(r["com_x"]) - float(q["com_x"]), float(r["com_y"]) - float(q["com_y"])) / CELL[preset])
+        ke = max(ke, abs(float(r["kinetic_energy"]) - float(q["kinetic_energy"])) / energy)
+        out.append((com, ke))
+    return out
+
+
+tolerance = read("tolerance.csv")
+if tolerance:
+    by_run = runs_of(tolerance, "preset", "tolerance", "refine")
+    presets = list(dict.fromkeys(r["preset"] for r in tolerance))
+    choice = []
+    for preset in presets:
+        reference, tight, halved = (by_run.get((preset, t, k)) for t, k in (("1e-10", "1"), ("1e-08", "1"), ("1e-10", "2")))
+        if not (reference and tight and halved):
+            continue
+        steps = [n + 1 for n, (a, b) in enumerate(zip(prefix_errors(tight, reference, preset), prefix_errors(halved, reference, preset)))
+                 if a[0] <= 1e-4 * b[0] and a[1] <= 1e-4 * b[1]]
+        WINDOW[preset] = steps[-1] if steps else 1
+        # The loosest tolerance whose errors stay below a tenth of the time-step error over the window.
+        dt_com, dt_ke = path_errors(halved, reference, preset)
+        meets = [float(k[1]) for k in by_run if k[0] == preset and k[2] == "1" and k[1] != "1e-10"
+                 and all(e <= 0.1 * d for e, d in zip(path_errors(by_run[k], reference, preset), (dt_com, dt_ke)))]
+        loosest = max(meets) if meets else None
+        # Only a tolerance all tighter ones also meet counts (errors need not fall monotonically).
+        tolerances = sorted(float(k[1]) for k in by_run if k[0] == preset and k[2] == "1" and k[1] != "1e-10")
+        for t in tolerances:
+            if t in meets and all(u in meets for u in tolerances if u < t):
+                loosest = t
+        choice.append(f"| {preset} | steps 1–{WINDOW[preset]} of {len(reference)} | {dt_com:.2g} h, {100 * dt_ke:.2g} % | "
+                      f"{'%g' % loosest if loosest else 'none'} |")
+    table("The loosest tolerance whose errors stay below a tenth of the time step's (over the window where the "
+          "1e-8 and 1e-10 runs agree to 10⁻⁴ of it)",
+          ["preset", "window", "time-step error (dt vs dt/2): centre of mass, kinetic energy", "loosest tolerance"])
+    out.extend(choice)
+    out.append("")
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
+    table("The tolerance a scene needs (errors against the tolerance-1e-10 run; dt/2: the same at half the time "
+          "step, the time-discretisation error)",
+          ["preset", "tolerance", "diagrams per step mean / max", "centre of mass (h)", "kinetic energy (of the energy)",
+           "final drift (h)", "final KE / PE"])
+    for colour, preset in zip(plt.rcParams["axes.prop_cycle"].by_key()["color"], presets):
+        reference = by_run.get((preset, "1e-10", "1"))
+        if not reference:
+            continue
+        points = []
+        keys = sorted((k for k in by_run if k[0] == preset), key=lambda k: (k[2], -float(k[1])))
+        for key in keys:
+            run = by_run[key]
+            com, ke = path_errors(run, reference, preset)
+            mean, _, worst = diagram_stats(run)
+            last = run[-1]
+            label = key[1] + (" dt/2" if key[2] == "2" else "")
+            out.append(f"| {preset} | {label} | {mean:.2f} / {worst} | {com:.2g} | {100 * ke:.2g} % | "
+                       f"{float(last['max_drift_h']):.3g} | {float(last['kinetic_energy']) / max(float(last['potential_energy']), 1e-300):.2g} |")
+            if key[2] == "1" and key[1] != "1e-10":
+                points.append((mean, com, ke, key[1]))
+            if key[2] == "2":
+                for ax, value in zip(axes, (com, ke)):
+                    ax.axhline(value, color=colour, linestyle=":", linewidth=1)
+        for ax, k in zip(axes, (1, 2)):
+            ax.plot([p[0] for p in points], [max(p[k], 1e-12) for p in points], "o-", color=colour, label=preset)
+            for p in points:
+                if p[3] in ("0.01", "0.0001", "1e-06", "1e-08"):
+                    ax.annotate(p[3], (p[0], max(p[k], 1e-12)), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    for ax, name in zip(axes, ("centre-of-mass path error (cell sizes)", "kinetic energy error (fraction of the energy)")):
+        cost_axes(ax, name, log=True)
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Physical error against cost, solver tolerance 1e-2 … 1e-8 (dotted: the time-step error, dt vs dt/2)")
+    save_figure(fig, "tolerance_error_vs_diagrams.png")
+    out.append("")
+
+cfl = read("max_cfl.csv")
+if cfl:
+    by_run = runs_of(cfl, "preset", "max_cfl", "refine")
+    table("Sub-steps: cost and accuracy (errors against the run at dt/8)",
+          ["preset", "max_cfl", "diagrams per step mean / max", "sub-steps per step mean / max", "centre of mass (h)",
+           "kinetic energy (of the energy)"])
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    for preset in dict.fromkeys(r["preset"] for r in cfl):
+        reference = by_run.get((preset, "0", "8"))
+        if not reference:
+            continue
+        points = []
+        for key in sorted((k for k in by_run if k[0] == preset), key=lambda k: (k[2], -float(k[1]) if float(k[1]) else -1e9)):
+            run = by_run[key]
+            com, ke = path_errors(run, reference, preset)
+            mean, _, worst = diagram_stats(run)
+            sub = [int(r["substeps"]) for r in run]
+            label = "off" if key[1] == "0" else key[1]
+            if key[2] == "8":
+                label = "dt/8 (reference)"
+            else:
+                points.append((mean, com, label))
+            out.append(f"| {preset} | {label} | {mean:.2f} / {worst} | {statistics.mean(sub):.2f} / {max(sub)} | "
+                       f"{com:.2g} | {100 * ke:.2g} % |")
+        line, = ax.plot([p[0] for p in points], [p[1] for p in points], "o-", label=preset)
+        for p in points:
+            ax.annotate(p[2], (p[0], p[1]), fontsize=7, xytext=(3, 3), textcoords="offset points", color=line.get_color())
+    cost_axes(ax, "centre-of-mass path error against dt/8 (cell sizes)", log=False)
+    ax.set_title("simulation.max_cfl: off, 2, 1, 0.5, 0.25")
+    ax.legend(fontsize=8)
+    save_figure(fig, "max_cfl_error_vs_diagrams.png")
+    out.append("")
+
+goals = read("step_goals.csv")
+if goals:
+    table("Diagrams per step as the presets run (and the dam break at 10 000 particles, 2 threads)",
+          ["preset", "particles", "steps", "diagrams per step mean / median / max",
+           "steps with hidden cells at the start: count, their share of the diagrams", "other steps: diagrams per step",
+           "rejected damping trials: all / in steps with hidden cells", "ms per step median (steps 10 on)"])
+    for (preset, particles), run in runs_of(goals, "preset", "particles").items():
+        mean, median, worst = diagram_stats(run)
+        hidden = [r for r in run if r["start_had_empty_cells"] == "1"]
+        others = [int(r["evaluations"]) for r in run if r["start_had_empty_cells"] != "1"]
+        share = sum(int(r["evaluations"]) for r in hidden) / sum(int(r["evaluations"]) for r in run)
+        rejected = sum(int(r["rejected_steps"]) for r in run)
+        rejected_hidden = sum(int(r["rejected_steps"]) for r in hidden)
+        ms = statistics.median(float(r["step_ms"]) for r in run[9:])
+        out.append(f"| {preset} | {particles} | {len(run)} | {mean:.2f} / {median:g} / {worst} | {len(hidden)}, "
+                   f"{100 * share:.0f} % | {statistics.mean(others):.2f} | {rejected} / {rejected_hidden} | {ms:.1f} |")
+    out.append("")
+
+baseline_goals = sorted(RESULTS.glob("step_goals_f5c63f4_*.csv"))
+if baseline_goals:
+    table("The same at f5c63f4 (tolerance 1e-6, previous weights as the warm start)",
+          ["preset", "particles", "steps", "diagrams per step mean / median / max", "steps with hidden cells at the start",
+           "ms per step median (steps 10 on)"])
+    for path in baseline_goals:
+        preset, particles = path.stem[len("step_goals_f5c63f4_"):].rsplit("_", 1)
+        run = read(path.name)
+        if not run:
+            continue
+        mean, median, worst = diagram_stats(run)
+        hidden = sum(r["start_had_empty_cells"] == "1" for r in run)
+        ms = statistics.median(float(r["step_ms"]) for r in run[9:])
+        out.append(f"| {preset} | {particles} | {len(run)} | {mean:.2f} / {median:g} / {worst} | {hidden} | {ms:.1f} |")
+    out.append("")
+
+lbfgs_sim = read("lbfgs_simulation.csv")
+if lbfgs_sim:
+    table("L-BFGS inside simulations", ["preset", "dt", "steps completed", "diagrams per step mean / median / max"])
+    runs = []   # in file order; a run starts at step 1 (runs of the same preset differ in their overrides)
+    for r in lbfgs_sim:
+        if r["step"] == "1":
+            runs.append([])
+        runs[-1].append(r)
+    for run in runs:
+        mean, median, worst = diagram_stats(run)
+        dt = run[0].get("dt", "")
+        out.append(f"| {run[0]['preset']} | {dt} | {len(run)} | {mean:.1f} / {median:g} / {worst} |")
+    out.append("")
+
+baseline = read("default_scene_baseline.csv")
+if baseline:
+    table("The default scene against f5c63f4, alternating runs (whole process)",
+          ["build", "runs", "median seconds", "min / max", "diagram evaluations", "exit codes"])
+    medians = {}
+    for which in ("f5c63f4", "this"):
+        rows = [r for r in baseline if r["build"] == which]
+        if not rows:
+            continue
+        seconds = [float(r["seconds"]) for r in rows]
+        medians[which] = statistics.median(seconds)
+        out.append(f"| {which} | {len(rows)} | {medians[which]:.2f} | {min(seconds):.2f} / {max(seconds):.2f} | "
+                   f"{rows[0]['diagram_evaluations']} | {' '.join(sorted(set(r['exit_code'] for r in rows)))} |")
+    if len(medians) == 2:
+        out.append(f"\nSpeed-up (ratio of the medians): {medians['f5c63f4'] / medians['this']:.2f}×.\n")
     out.append("")
 
 sections = read("sections.csv")

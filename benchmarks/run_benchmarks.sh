@@ -324,6 +324,122 @@ EOF
   end
 fi
 
-# 7. Charts.
+# 8. A simulation step in few diagrams (docs/benchmarks.md, "Simulation steps: warm starts, sub-steps, the
+#    tolerance"): one thread (the presets have 1000 particles, below the parallel loops' threshold).
+sim() { "$bench" --threads 1 simulation --particles 0 --steps 0 "$@"; }
+if wanted warm-starts; then
+  # What each solve starts from, at the presets' own tolerance and dt.
+  rm -f "$results/warm_starts.csv"
+  begin warm-starts
+  for start in previous extrapolated predicted; do
+    for preset in drop dam-break two-drops; do sim --preset "$preset" --warm-start "$start" --out "$results/warm_starts.csv"; done
+  done
+  end
+fi
+if wanted tolerance; then
+  # The physical outputs against the solver tolerance; 1e-10 is the reference, and the runs at dt/2
+  # (--refine 2) measure the time-discretisation error the solver's error should stay below.
+  rm -f "$results/tolerance.csv"
+  begin tolerance
+  for preset in drop dam-break tank two-drops rayleigh-taylor course; do
+    for tolerance in 1e-2 1e-3 1e-4 1e-5 1e-6 1e-7 1e-8 1e-10; do
+      sim --preset "$preset" --tolerance "$tolerance" --out "$results/tolerance.csv"
+    done
+    sim --preset "$preset" --tolerance 1e-10 --refine 2 --out "$results/tolerance.csv"
+  done
+  end
+fi
+if wanted max-cfl; then
+  # Sub-steps: cost and accuracy against a reference at dt/8 (--refine 8), at the presets' tolerance.
+  rm -f "$results/max_cfl.csv"
+  begin max-cfl
+  for preset in drop dam-break two-drops; do
+    for cfl in 0 2 1 0.5 0.25; do sim --preset "$preset" --max-cfl "$cfl" --out "$results/max_cfl.csv"; done
+    sim --preset "$preset" --max-cfl 0 --refine 8 --out "$results/max_cfl.csv"
+  done
+  end
+fi
+if wanted step-goals; then
+  # The goals of docs/benchmarks.md: diagrams per step on drop, dam-break (1000 and 10 000 particles) and
+  # two-drops as the presets run them, and the dam break's milliseconds per step at 10 000 (2 threads).
+  rm -f "$results/step_goals.csv"
+  begin step-goals
+  for preset in drop dam-break two-drops; do sim --preset "$preset" --out "$results/step_goals.csv"; done
+  "$bench" --threads 2 simulation --preset dam-break --particles 10000 --steps 100 --out "$results/step_goals.csv"
+  end
+fi
+if wanted step-goals-baseline; then
+  # The same at f5c63f4 (its presets' tolerance 1e-6, the previous weights as warm start), with its own
+  # benchmark program (OTFLUID_BASELINE_BENCH, or built from `git archive f5c63f4` into build-bench/f5c63f4).
+  # Its CSV has no preset column: one file per run.
+  baseline_bench=${OTFLUID_BASELINE_BENCH:-$root/build-bench/f5c63f4/benchmarks/otfluid-bench-solvers}
+  if [[ ! -x $baseline_bench ]]; then
+    rm -rf "$root/build-bench/f5c63f4-source" && mkdir -p "$root/build-bench/f5c63f4-source"
+    git -C "$root" archive f5c63f4 | tar -x -C "$root/build-bench/f5c63f4-source"
+    cmake -S "$root/build-bench/f5c63f4-source" -B "$root/build-bench/f5c63f4" -DCMAKE_BUILD_TYPE=Release \
+      -DOTFLUID_BUILD_TESTS=OFF >/dev/null
+    cmake --build "$root/build-bench/f5c63f4" -j2 --target otfluid-bench-solvers otfluid-run
+    baseline_bench=$root/build-bench/f5c63f4/benchmarks/otfluid-bench-solvers
+  fi
+  rm -f "$results"/step_goals_f5c63f4_*.csv
+  begin step-goals-baseline
+  base() { "$baseline_bench" --threads "$1" simulation --preset "$2" --particles "$3" --steps "$4" --tolerance 1e-6 \
+             --out "$results/step_goals_f5c63f4_$2_$3.csv"; }
+  base 1 drop 1000 200
+  base 1 dam-break 1000 300
+  base 1 two-drops 500 250
+  base 2 dam-break 10000 100
+  end
+fi
+if wanted lbfgs-simulation; then
+  # L-BFGS inside simulations: the README's example, and the presets with the newton/lbfgs switch.
+  rm -f "$results/lbfgs_simulation.csv"
+  begin lbfgs-simulation
+  # A run that fails stops at its last good step: the table counts the steps completed.
+  for preset in drop two-drops; do
+    sim --preset "$preset" --method lbfgs --out "$results/lbfgs_simulation.csv" || echo "lbfgs $preset: failed" >&2
+  done
+  # The README's examples with L-BFGS: two-drops at dt = 0.002 (its preset's 250 steps) and the dam break
+  # for 400 steps.
+  sim --preset two-drops --method lbfgs --set simulation.dt=0.002 \
+    --out "$results/lbfgs_simulation.csv" || echo "lbfgs two-drops dt 0.002: failed" >&2
+  sim --preset dam-break --method lbfgs --set simulation.steps=400 \
+    --out "$results/lbfgs_simulation.csv" || echo "lbfgs dam-break 400 steps: failed" >&2
+  end
+fi
+if wanted default-scene-baseline; then
+  # The default scene as a whole process, alternating this build and f5c63f4's (built from
+  # `git archive f5c63f4` by the same script, into build-bench/f5c63f4), 5 runs each.
+  # OTFLUID_BASELINE_RUN may name an otfluid-run already built from f5c63f4 instead.
+  baseline_source=$root/build-bench/f5c63f4-source
+  baseline_build=$root/build-bench/f5c63f4
+  baseline_run=${OTFLUID_BASELINE_RUN:-$baseline_build/apps/otfluid-run/otfluid-run}
+  if [[ ! -x $baseline_run ]]; then
+    rm -rf "$baseline_source" && mkdir -p "$baseline_source"
+    git -C "$root" archive f5c63f4 | tar -x -C "$baseline_source"
+    cmake -S "$baseline_source" -B "$baseline_build" -DCMAKE_BUILD_TYPE=Release -DOTFLUID_BUILD_TESTS=OFF >/dev/null
+    cmake --build "$baseline_build" -j2 --target otfluid-run
+  fi
+  begin default-scene-baseline
+  echo "build,run,seconds,exit_code,diagram_evaluations,load_1min_before" > "$results/default_scene_baseline.csv"
+  out=$(mktemp -d /tmp/otfluid-bench-run.XXXXXX)
+  for k in 1 2 3 4 5; do
+    for which in f5c63f4 this; do
+      binary=$run
+      [[ $which == f5c63f4 ]] && binary=$baseline_run
+      load=$(cut -d' ' -f1 /proc/loadavg)
+      t0=$(date +%s.%N)
+      code=0
+      "$binary" --out "$out/$which" --overwrite --quiet || code=$?
+      t1=$(date +%s.%N)
+      evaluations=$($python -c "import json,sys; print(json.load(open(sys.argv[1]))['solver_evaluations'])" "$out/$which/summary.json")
+      echo "$which,$k,$(echo "$t1 - $t0" | bc),$code,$evaluations,$load" >> "$results/default_scene_baseline.csv"
+    done
+  done
+  rm -rf "$out"
+  end
+fi
+
+# 9. Charts.
 $python "$root/benchmarks/plot.py" "$results" "$root/docs/img"
 echo "results in $results, charts in $root/docs/img" >&2

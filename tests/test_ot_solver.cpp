@@ -50,6 +50,25 @@ double max_abs_difference(const std::vector<double>& a, const std::vector<double
     return d;
 }
 
+// Random sites and weights that are no solution, with their diagram: with air, radii around the cell size,
+// so that some disks are cut by neighbours, some by the box and some are whole.
+struct RandomDiagram {
+    std::vector<Vec2> sites;
+    std::vector<double> weights;
+    DiagramDef def;
+    PowerDiagram diagram;
+};
+RandomDiagram random_diagram(std::size_t n, std::uint64_t seed, bool air) {
+    RandomDiagram r;
+    r.sites = random_sites(n, seed);
+    test::Random random(seed + 1);
+    r.weights.resize(n);
+    for (double& w : r.weights) w = random.uniform(air ? 0.15 : 0.0, air ? 0.5 : 1.0) / static_cast<double>(n);
+    if (air) r.def.air_weight = 0.0;
+    r.diagram = compute_power_diagram(r.sites, r.weights, r.def);
+    return r;
+}
+
 }  // namespace
 
 TEST_CASE("the dual's gradient matches central finite differences", "[ot][dual]") {
@@ -106,14 +125,8 @@ TEST_CASE("the area Jacobian matches finite differences of the areas", "[ot][new
     for (const bool air : {false, true}) {
         DYNAMIC_SECTION((air ? "with air" : "without air")) {
             const std::size_t n = 50;
-            const auto sites = random_sites(n, 31);
-            test::Random random(32);
-            std::vector<double> weights(n);
-            // With air: radii around the cell size, so that some disks are cut by neighbours, some by the box.
-            for (double& w : weights) w = random.uniform(air ? 0.15 : 0.0, air ? 0.5 : 1.0) / static_cast<double>(n);
-            DiagramDef d;
-            if (air) d.air_weight = 0.0;
-            const PowerDiagram diagram = compute_power_diagram(sites, weights, d);
+            const RandomDiagram input = random_diagram(n, 31, air);
+            const auto& [sites, weights, d, diagram] = input;
             std::map<std::pair<int, int>, double> jacobian;
             for (const JacobianEntry& e : area_jacobian(diagram, sites, weights, air)) jacobian[{e.row, e.col}] += e.value;
             // The cases the issue names are present: cells on the box, disks cut by neighbours.
@@ -142,6 +155,95 @@ TEST_CASE("the area Jacobian matches finite differences of the areas", "[ot][new
                     CHECK_THAT(fd, Catch::Matchers::WithinAbs(analytic, 1e-5 * (1.0 + std::abs(analytic))));
                 }
             }
+        }
+    }
+}
+
+TEST_CASE("the area change of site moves matches finite differences of the areas", "[ot][predictor]") {
+    for (const bool air : {false, true}) {
+        DYNAMIC_SECTION((air ? "with air" : "without air")) {
+            const std::size_t n = 50;
+            const RandomDiagram input = random_diagram(n, 41, air);
+            const auto& [sites, weights, d, diagram] = input;
+            test::Random random(43);
+            std::size_t arcs = 0;
+            for (const Cell& c : diagram.cells) arcs += c.arc_length > 0.0;
+            if (air) CHECK(arcs > n / 2);
+            // One site moved at a time, along x and along y (a column of ∂|C|/∂y), then all sites at once.
+            std::vector<std::vector<Vec2>> directions;
+            for (std::size_t j = 0; j < n; j += 3)
+                for (const Vec2 axis : {Vec2{1.0, 0.0}, Vec2{0.0, 1.0}}) {
+                    std::vector<Vec2> moves(n);
+                    moves[j] = axis;
+                    directions.push_back(moves);
+                }
+            std::vector<Vec2> all(n);
+            for (Vec2& m : all) m = {random.uniform(-1.0, 1.0), random.uniform(-1.0, 1.0)};
+            directions.push_back(all);
+            const double h = 1e-7;
+            for (const std::vector<Vec2>& moves : directions) {
+                const std::vector<double> analytic = area_change_of_moves(diagram, sites, moves);
+                auto up = sites, down = sites;
+                for (std::size_t i = 0; i < n; ++i) {
+                    up[i] += h * moves[i];
+                    down[i] -= h * moves[i];
+                }
+                const PowerDiagram du = compute_power_diagram(up, weights, d);
+                const PowerDiagram dd = compute_power_diagram(down, weights, d);
+                double total = 0.0;
+                for (std::size_t i = 0; i < n; ++i) {
+                    const double fd = (du.cells[i].area - dd.cells[i].area) / (2.0 * h);
+                    CHECK_THAT(fd, Catch::Matchers::WithinAbs(analytic[i], 1e-6 * (1.0 + std::abs(analytic[i]))));
+                    total += analytic[i];
+                }
+                // Without air the cells tile the box whatever the sites do: the changes sum to zero.
+                if (!air) CHECK_THAT(total, Catch::Matchers::WithinAbs(0.0, 1e-12));
+            }
+        }
+    }
+}
+
+TEST_CASE("the weight predictor's area error is second order in the move, the previous weights' first order",
+          "[ot][predictor]") {
+    for (const bool air : {false, true}) {
+        DYNAMIC_SECTION((air ? "with air" : "without air")) {
+            const std::size_t n = 400;
+            const auto sites = test::jittered_grid(20, 51);
+            const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
+            const OtDef def = make_def(OtMethod::newton, air, 1e-12);
+            OtSolver solver;
+            const OtResult solved = solver.solve(sites, targets, def);
+            REQUIRE(solved.converged());
+            // A smooth shear and squeeze, up to a twentieth of a cell size at scale 1: what a fluid does in a step.
+            std::vector<Vec2> field(n);
+            const double cell = std::sqrt(1.0 / static_cast<double>(n));
+            for (std::size_t i = 0; i < n; ++i)
+                field[i] = 0.05 * cell * Vec2{std::sin(3.0 * sites[i].y), std::cos(2.0 * sites[i].x) * sites[i].y};
+            DiagramDef d;
+            if (air) d.air_weight = 0.0;
+            const auto errors_at = [&](double scale) {
+                std::vector<Vec2> moved = sites, moves(n);
+                for (std::size_t i = 0; i < n; ++i) {
+                    moves[i] = scale * field[i];
+                    moved[i] += moves[i];
+                }
+                const WeightPrediction p = solver.predict_weights(solved, sites, moves, targets, def);
+                REQUIRE(p.solved);
+                const double predicted = max_relative_area_error(compute_power_diagram(moved, p.weights, d), targets, air);
+                const double previous = max_relative_area_error(compute_power_diagram(moved, solved.weights, d), targets, air);
+                return std::pair{predicted, previous};
+            };
+            const auto [predicted_1, previous_1] = errors_at(1.0);
+            const auto [predicted_2, previous_2] = errors_at(0.5);
+            const auto [predicted_4, previous_4] = errors_at(0.25);
+            INFO("predicted " << predicted_1 << " " << predicted_2 << " " << predicted_4 << "; previous " << previous_1
+                              << " " << previous_2 << " " << previous_4);
+            // Halving the move quarters the predicted error and halves the previous weights' error.
+            CHECK(predicted_1 / predicted_2 > 3.0);
+            CHECK(predicted_2 / predicted_4 > 3.0);
+            CHECK(previous_1 / previous_2 > 1.7);
+            CHECK(previous_1 / previous_2 < 2.3);
+            CHECK(predicted_1 < 0.25 * previous_1);
         }
     }
 }
@@ -304,6 +406,30 @@ TEST_CASE("a solve started from its own result returns it and its diagram bit fo
             }
         }
     }
+}
+
+TEST_CASE("L-BFGS replaces a start that hides cells by equal weights at its mean", "[ot][lbfgs]") {
+    const std::size_t n = 400;
+    const auto sites = random_sites(n, 71);
+    const auto targets = uniform_targets(n, 0.5);
+    const OtDef def = make_def(OtMethod::lbfgs, true, 1e-5);
+    // Every fourth weight far below its neighbours': those cells are hidden at the start.
+    std::vector<double> start = cold_start_weights(targets, true);
+    for (std::size_t i = 0; i < n; i += 4) start[i] *= 0.01;
+    DiagramDef d;
+    d.air_weight = 0.0;
+    const PowerDiagram at_start = compute_power_diagram(sites, start, d);
+    REQUIRE(std::any_of(at_start.cells.begin(), at_start.cells.end(), [](const Cell& c) { return c.empty(); }));
+    double mean = 0.0;
+    for (double w : start) mean += w / static_cast<double>(n);
+    const PowerDiagram equal = compute_power_diagram(sites, std::vector<double>(n, mean), d);
+    const OtResult r = solve_ot(sites, targets, def, start);
+    REQUIRE(r.converged());
+    CHECK(r.start_had_empty_cells);
+    // The first point NLopt evaluated is the equal-weights one, and its diagram was built once more.
+    REQUIRE_FALSE(r.error_history.empty());
+    CHECK(r.error_history.front() == max_relative_area_error(equal, targets, true));
+    CHECK(r.evaluations == static_cast<int>(r.error_history.size()) + 1);
 }
 
 TEST_CASE("Newton reaches 1e-10 from a cold start with order of convergence at least 1.5", "[ot][newton]") {

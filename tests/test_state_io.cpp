@@ -24,6 +24,7 @@ TEST_CASE("state dumps read back bit for bit", "[state_io]") {
         dump.state.velocities.push_back({random.uniform(-1, 1), random.uniform(-1, 1)});
         dump.state.fluid.push_back(i % 2);
         dump.state.weights.push_back(random.uniform(-1e-3, 1e-3));
+        dump.state.previous_weights.push_back(random.uniform(-1e-3, 1e-3));
         dump.areas.push_back(random.uniform(0.01, 0.02));
         dump.centroids.push_back({random.uniform(), random.uniform()});
         dump.target_areas.push_back(0.015);
@@ -32,13 +33,14 @@ TEST_CASE("state dumps read back bit for bit", "[state_io]") {
     dump.state.time = 7 * 0.01;
     dump.free_surface = true;
     otfluid::write_state_dump(folder / "s.csv", dump);
-    CHECK(read_text(folder / "s.csv").rfind("# free_surface=true\n# step=7\n# time=0.07\nid,fluid,x,y,vx,vy,weight,area,", 0) == 0);
+    CHECK(read_text(folder / "s.csv").rfind("# free_surface=true\n# step=7\n# time=0.07\nid,fluid,x,y,vx,vy,weight,previous_weight,area,", 0) == 0);
     const otfluid::StateDump back = otfluid::read_state_dump(folder / "s.csv");
     CHECK(otfluid::parse_state_dump(read_text(folder / "s.csv"), "memory").state.positions == dump.state.positions);
     CHECK(back.state.positions == dump.state.positions);
     CHECK(back.state.velocities == dump.state.velocities);
     CHECK(back.state.fluid == dump.state.fluid);
     CHECK(back.state.weights == dump.state.weights);
+    CHECK(back.state.previous_weights == dump.state.previous_weights);
     CHECK(back.state.step == 7);
     CHECK(back.state.time == 7 * 0.01);
     CHECK(back.areas == dump.areas);
@@ -66,24 +68,25 @@ TEST_CASE("state dumps read back bit for bit", "[state_io]") {
 
 TEST_CASE("a malformed state dump names the file, the line and what is wrong", "[state_io]") {
     const fs::path folder = scratch_folder("state_io", "malformed");
-    const std::string header = "id,fluid,x,y,vx,vy,weight,area,centroid_x,centroid_y,target_area\n";
-    const std::string row0 = "0,0,0.5,0.5,0,0,0,0.1,0.5,0.5,0.1\n";
+    const std::string header = "id,fluid,x,y,vx,vy,weight,previous_weight,area,centroid_x,centroid_y,target_area\n";
+    const std::string row0 = "0,0,0.5,0.5,0,0,0,0,0.1,0.5,0.5,0.1\n";
     struct Case {
         std::string text;
         std::vector<std::string> message;
     };
     const std::vector<Case> cases = {
-        {"# step=1\n# time=0.1\n" + header + row0 + "2,0,0.5,0.5,0,0,0,0.1,0.5,0.5,0.1\n", {"bad.csv:5", "id"}},
-        {"# step=1\n# time=0.1\n" + header + "0,-1,0.5,0.5,0,0,0,0.1,0.5,0.5,0.1\n", {"bad.csv:4", "fluid", "-1"}},
-        {"# step=1\n# time=0.1\n" + header + "0,0.5,0.5,0.5,0,0,0,0.1,0.5,0.5,0.1\n", {"bad.csv:4", "fluid", "not an integer"}},
-        {"# step=1\n# time=0.1\n" + header + "0,0,0.5,0.5,0,0,0,0.1,0.5,0.5,0\n", {"target_area", "positive"}},
-        {"# step=1\n# time=0.1\n" + header + "0,0,0.5,0.5,0,0,0,-0.1,0.5,0.5,0.1\n", {"area", "negative"}},
+        {"# step=1\n# time=0.1\n" + header + row0 + "2,0,0.5,0.5,0,0,0,0,0.1,0.5,0.5,0.1\n", {"bad.csv:5", "id"}},
+        {"# step=1\n# time=0.1\n" + header + "0,-1,0.5,0.5,0,0,0,0,0.1,0.5,0.5,0.1\n", {"bad.csv:4", "fluid", "-1"}},
+        {"# step=1\n# time=0.1\n" + header + "0,0.5,0.5,0.5,0,0,0,0,0.1,0.5,0.5,0.1\n", {"bad.csv:4", "fluid", "not an integer"}},
+        {"# step=1\n# time=0.1\n" + header + "0,0,0.5,0.5,0,0,0,0,0.1,0.5,0.5,0\n", {"target_area", "positive"}},
+        {"# step=1\n# time=0.1\n" + header + "0,0,0.5,0.5,0,0,0,0,-0.1,0.5,0.5,0.1\n", {"area", "negative"}},
         {"# time=0.1\n" + header + row0, {"bad.csv", "# step="}},
         {"# step=1\n" + header + row0, {"bad.csv", "# time="}},
         {"# step=-1\n# time=0.1\n" + header + row0, {"step", "-1", "non-negative integer"}},
         {"# step=1\n# time=nan\n" + header + row0, {"time", "nan", "finite"}},
         {"# step=1\n# time=0.1\n# free_surface=yes\n" + header + row0, {"free_surface", "yes"}},
         {"# step=1\n# time=0.1\nid,fluid,x,y,vx,vy,area,centroid_x,centroid_y,target_area\n", {"no column \"weight\""}},
+        {"# step=1\n# time=0.1\nid,fluid,x,y,vx,vy,weight,area,centroid_x,centroid_y,target_area\n", {"no column \"previous_weight\""}},
         {"# step=1\n# time=0.1\n" + header, {"no particles"}},
     };
     for (const Case& c : cases) {

@@ -321,7 +321,7 @@ private:
             if (scene_.output.vtk) write_vtk(ot);
         }
         row.output_ms = milliseconds_since(output_start);
-        progress_.update(k, row.time, ot.evaluations, ot.max_relative_area_error);
+        progress_.update(k, row.time, row.diagram_evaluations, ot.max_relative_area_error);
         append(row);
         if (schedule_.dumps(k) && ot.converged()) {
             const auto dump_start = Clock::now();

@@ -104,16 +104,23 @@ CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight,
                        bool keep_boundary) {
     CellResult result;
     finish_cell(polygon, site, weight, air_weight, keep_boundary, result.cell,
-                [&](int label, double length) { result.shared.emplace_back(label, length); });
+                [&](int label, double length, Vec2 midpoint) { result.shared.push_back({label, length, midpoint}); });
     // A convex cell meets each neighbour along one edge, but clipping can split a bisector edge at a
-    // vertex of zero length; merge by neighbour so each pair appears once.
-    std::sort(result.shared.begin(), result.shared.end());
+    // vertex of zero length; merge by neighbour so each pair appears once (the midpoint of the merged
+    // pieces is their length-weighted mean: both lie on the same bisector).
+    std::stable_sort(result.shared.begin(), result.shared.end(),
+                     [](const SharedPiece& a, const SharedPiece& b) { return a.neighbour < b.neighbour; });
     std::size_t out = 0;
     for (std::size_t k = 0; k < result.shared.size(); ++k) {
-        if (out > 0 && result.shared[out - 1].first == result.shared[k].first)
-            result.shared[out - 1].second += result.shared[k].second;
-        else
-            result.shared[out++] = result.shared[k];
+        const SharedPiece& piece = result.shared[k];
+        if (out > 0 && result.shared[out - 1].neighbour == piece.neighbour) {
+            SharedPiece& merged = result.shared[out - 1];
+            const double length = merged.length + piece.length;
+            if (length > 0.0) merged.midpoint = (merged.length / length) * merged.midpoint + (piece.length / length) * piece.midpoint;
+            merged.length = length;
+        } else {
+            result.shared[out++] = piece;
+        }
     }
     result.shared.resize(out);
     return result;
@@ -128,8 +135,9 @@ PowerDiagram assemble_diagram(std::vector<CellResult>& results, const Box& box) 
     diagram.edges.reserve(edge_count / 2 + 1);
     for (std::size_t i = 0; i < results.size(); ++i) {
         diagram.cells[i] = std::move(results[i].cell);
-        for (const auto& [j, length] : results[i].shared)
-            if (j > static_cast<int>(i)) diagram.edges.push_back({static_cast<int>(i), j, length});
+        for (const SharedPiece& piece : results[i].shared)
+            if (piece.neighbour > static_cast<int>(i))
+                diagram.edges.push_back({static_cast<int>(i), piece.neighbour, piece.length, piece.midpoint});
     }
     return diagram;
 }

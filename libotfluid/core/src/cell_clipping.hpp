@@ -49,8 +49,9 @@ void clip_to_box(LabelledPolygon& polygon, LabelledPolygon& scratch, const Box& 
 // written, never read: the cells of a diagram are written far apart in memory, and a read would wait for
 // each of them (a profile showed it).
 // Each straight piece of the boundary along a neighbour's bisector is reported as shared(neighbour,
-// length), pieces of one neighbour possibly more than once (clipping can split an edge at a vertex of zero
-// length); with air only pieces of positive length inside the disk.
+// length, midpoint), pieces of one neighbour possibly more than once (clipping can split an edge at a vertex
+// of zero length); with air only pieces of positive length inside the disk. With air the cell's arc normal
+// (G8) is set too.
 template <class SharedEdgeSink>
 void finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight, std::optional<double> air_weight,
                  bool keep_boundary, Cell& cell, SharedEdgeSink&& shared) {
@@ -58,6 +59,7 @@ void finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight, std::
     cell.first_moment = {};
     cell.second_moment = 0.0;
     cell.arc_length = 0.0;
+    cell.arc_normal = {};
     cell.centroid = site;
     if (keep_boundary) cell.boundary.clear();
     if (polygon.empty()) return;
@@ -69,7 +71,9 @@ void finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight, std::
         cell.first_moment = m.first_moment;
         cell.second_moment = m.second_moment;
         for (std::size_t k = 0; k < n; ++k) {
-            if (polygon.labels[k] >= 0) shared(polygon.labels[k], norm(polygon.vertices[(k + 1) % n] - polygon.vertices[k]));
+            const Vec2 a = polygon.vertices[k];
+            const Vec2 b = polygon.vertices[(k + 1) % n];
+            if (polygon.labels[k] >= 0) shared(polygon.labels[k], norm(b - a), 0.5 * (a + b));
             if (keep_boundary) cell.boundary.push_back({polygon.vertices[k], polygon.labels[k]});
         }
     } else {
@@ -81,8 +85,10 @@ void finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight, std::
         cell.first_moment = clipped.moments.first_moment;
         cell.second_moment = clipped.moments.second_moment;
         cell.arc_length = clipped.arc_length;
+        cell.arc_normal = clipped.arc_normal;
         for (std::size_t k = 0; k < n; ++k)
-            if (clipped.edge_length[k] > 0.0 && polygon.labels[k] >= 0) shared(polygon.labels[k], clipped.edge_length[k]);
+            if (clipped.edge_length[k] > 0.0 && polygon.labels[k] >= 0)
+                shared(polygon.labels[k], clipped.edge_length[k], clipped.edge_midpoint[k]);
         if (keep_boundary)
             for (const BoundaryPiece& piece : clipped.boundary)
                 cell.boundary.push_back(
@@ -91,10 +97,17 @@ void finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight, std::
     cell.centroid = cell.first_moment / cell.area;
 }
 
+// One edge a cell shares with a neighbour, seen from the cell.
+struct SharedPiece {
+    int neighbour = 0;
+    double length = 0.0;
+    Vec2 midpoint;
+};
+
 // Everything one site contributes to the diagram (the clipper backend).
 struct CellResult {
     Cell cell;
-    std::vector<std::pair<int, double>> shared;  // (neighbour, shared edge length), neighbour ascending
+    std::vector<SharedPiece> shared;  // neighbour ascending
 };
 
 // finish_cell into a CellResult, the pieces of each neighbour merged into one shared edge.

@@ -158,6 +158,10 @@ double relative_l2_error(const OtProblem& problem, const PowerDiagram& d) {
     return std::sqrt(sum);
 }
 
+// Above this many hidden cells at the start, Newton goes straight to the fallbacks (docs/math.md, (N7)): the
+// raising rounds mend a few hidden cells, not the clusters an impact hides.
+constexpr long max_hidden_to_raise = 10;
+
 // The diagram Newton starts from, with no empty cell (its Jacobian row would vanish): the given weights,
 // else those weights with the empty cells raised (N7, up to three times: raising one cell can empty
 // another), else the cold start, else equal weights (each distinct site lies in its own cell). Empty
@@ -176,13 +180,24 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
     ++result.evaluations;
     if (has_empty_cell(start.diagram)) {
         result.start_had_empty_cells = true;
-        for (int attempt = 0; attempt < 3 && has_empty_cell(start.diagram) && result.evaluations < solver.max_evaluations;
+        double warm_mean = 0.0;
+        for (const double w : weights) warm_mean += w / static_cast<double>(weights.size());
+        // Raising cells one at a time mends a few hidden cells; a cluster of them (an impact) it does not, and
+        // the three rounds would cost three diagrams for nothing.
+        const auto hidden = std::count_if(start.diagram.cells.begin(), start.diagram.cells.end(),
+                                          [](const Cell& c) { return c.empty(); });
+        const int rounds = hidden <= max_hidden_to_raise ? 3 : 0;
+        for (int attempt = 0; attempt < rounds && has_empty_cell(start.diagram) && result.evaluations < solver.max_evaluations;
              ++attempt) {
             raise_empty_cells(problem, start.diagram, weights);
             problem.gauged_diagram(weights, start.diagram, result.profile);
             ++result.evaluations;
         }
-        std::vector<std::vector<double>> fallbacks{cold_start_weights(problem.targets, free_surface)};
+        // With air, equal weights at the warm start's mean keep every cell (N7) and the weights' scale, which
+        // after an impact is many times the cold start's λ/π: the solve from there is a third as long.
+        std::vector<std::vector<double>> fallbacks;
+        if (free_surface && warm_mean > 0.0) fallbacks.emplace_back(problem.size(), warm_mean);
+        fallbacks.push_back(cold_start_weights(problem.targets, free_surface));
         fallbacks.emplace_back(problem.size(), free_surface ? problem.mean_target / 3.141592653589793 : 0.0);
         for (auto& candidate : fallbacks) {
             if (!has_empty_cell(start.diagram) || result.evaluations >= solver.max_evaluations) break;
@@ -235,9 +250,10 @@ void fit_fluid_volume(const OtProblem& problem, std::vector<double>& weights, Po
 // those of area_jacobian(), summed in the same order; the matrix is written column by column straight from
 // the diagram's edges, sorted by (i, j): column c gets its rows i < c from the edges (i, c) before its
 // diagonal and its rows j > c from the edges (c, j) after it, already in order (Eigen's setFromTriplets
-// sorting them was half the assembly at N = 10⁶).
+// sorting them was half the assembly at N = 10⁶). The predictor (S4) subtracts the first-order area change
+// of the site moves, `area_shift`, from the right-hand side.
 void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std::span<const double> weights,
-                     NewtonWorkspace& workspace) {
+                     NewtonWorkspace& workspace, std::span<const double> area_shift = {}) {
     const std::size_t n = problem.size();
     const std::vector<SharedEdge>& edges = diagram.edges;
     // ∂|C_i|/∂w_j = −ℓ_ij / (2 |y_i − y_j|) (N1), and the diagonal: their negated row sums plus the arcs (N2).
@@ -299,7 +315,8 @@ void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std:
 
     workspace.rhs.resize(static_cast<Eigen::Index>(n));
     for (std::size_t i = 0; i < n; ++i)
-        workspace.rhs[static_cast<Eigen::Index>(i)] = problem.targets[i] - diagram.cells[i].area;
+        workspace.rhs[static_cast<Eigen::Index>(i)] =
+            problem.targets[i] - diagram.cells[i].area - (area_shift.empty() ? 0.0 : area_shift[i]);
     project_group_means(workspace.rhs, group, pins);
     for (int p : pins) workspace.rhs[p] = 0.0;
 }
@@ -386,6 +403,17 @@ Damping damped_step(const OtProblem& problem, double area_floor, NewtonWorkspace
 }
 
 }  // namespace
+
+bool solve_predictor_system(const OtProblem& problem, const PowerDiagram& diagram, std::span<const double> weights,
+                            std::span<const double> area_shift, NewtonWorkspace& workspace, std::vector<double>& step,
+                            OtProfile& profile) {
+    const Stopwatch watch;
+    assemble_system(problem, diagram, weights, workspace, area_shift);
+    profile.jacobian_ms += watch.milliseconds();
+    if (!solve_system(problem, problem.solver().tolerance, workspace, profile)) return false;
+    step.assign(workspace.step.data(), workspace.step.data() + workspace.step.size());
+    return true;
+}
 
 OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, NewtonWorkspace& workspace) {
     const SolverDef& solver = problem.solver();

@@ -76,6 +76,7 @@ struct CgalDiagramBuilder::Impl {
     std::vector<int> row_start;
     std::vector<Link> links;
     std::vector<double> shared_length;   // aligned with links; no_shared_edge when not an edge
+    std::vector<Vec2> shared_midpoint;   // aligned with links: the shared edge's midpoint
     std::vector<std::array<int, 3>> faces;  // vertex ranks counter-clockwise, infinite_vertex for the infinite one
     std::vector<int> fill;
 
@@ -225,12 +226,21 @@ void CgalDiagramBuilder::Impl::cell_of(int r, Cell& cell, LabelledPolygon& polyg
                              ranked_weight[static_cast<std::size_t>(link.rank_j)], link.j);
         }
     }
-    finish_cell(polygon, site, weight, def.air_weight, def.keep_boundaries, cell, [&](int j, double length) {
+    finish_cell(polygon, site, weight, def.air_weight, def.keep_boundaries, cell, [&](int j, double length, Vec2 midpoint) {
         // j is a neighbour: the clipping and the dual only meet neighbours.
         int k = row_start[row];
         while (links[static_cast<std::size_t>(k)].j != j) ++k;
         double& slot = shared_length[static_cast<std::size_t>(k)];
-        slot = (slot == no_shared_edge ? 0.0 : slot) + length;
+        Vec2& middle = shared_midpoint[static_cast<std::size_t>(k)];
+        if (slot == no_shared_edge) {
+            slot = length;
+            middle = midpoint;
+        } else {
+            // Pieces of one bisector (split at a vertex of zero length): the length-weighted mean of their midpoints.
+            const double total = slot + length;
+            if (total > 0.0) middle = (slot / total) * middle + (length / total) * midpoint;
+            slot = total;
+        }
     });
 }
 
@@ -256,6 +266,7 @@ void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagr
         visible[static_cast<std::size_t>(v->info())] = 1;
     list_links(triangulation);
     shared_length.assign(links.size(), no_shared_edge);
+    shared_midpoint.resize(links.size());
     out.box_area = def.box.area();
     out.cells.resize(sites.size());
 
@@ -286,7 +297,8 @@ void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagr
         for (int k = row_start[row]; k < row_start[row + 1]; ++k) {
             const Link& link = links[static_cast<std::size_t>(k)];
             const double length = shared_length[static_cast<std::size_t>(k)];
-            if (link.j > i && length != no_shared_edge) out.edges.push_back({i, link.j, length});
+            if (link.j > i && length != no_shared_edge)
+                out.edges.push_back({i, link.j, length, shared_midpoint[static_cast<std::size_t>(k)]});
         }
     }
 }

@@ -379,6 +379,7 @@ StepperDef stepper_def_of(const SceneDef& scene) {
     stepper.epsilon = scene.simulation.epsilon;
     stepper.dt = scene.simulation.dt;
     stepper.restitution = scene.simulation.restitution;
+    stepper.max_cfl = scene.simulation.max_cfl;
     stepper.solver = scene.solver;
     return stepper;
 }

@@ -208,6 +208,8 @@ StateDump make_state_dump(const Stepper& stepper) {
     // The same weights after a converged solve; after a failed one, its last iterate shows how it failed.
     if (!solve.weights.empty()) dump.state.weights = solve.weights;
     dump.state.weights.resize(n, nan);
+    // A failed initial solve has no step before it: the same weights, as the stepper would set them.
+    if (dump.state.previous_weights.size() != n) dump.state.previous_weights = dump.state.weights;
     dump.target_areas = stepper.def().target_areas;
     dump.areas.assign(n, nan);
     dump.centroids.assign(n, Vec2{nan, nan});
