@@ -12,3 +12,4 @@
 #include "otfluid/power_diagram.hpp"
 #include "otfluid/ot_solver.hpp"
 #include "otfluid/stepper.hpp"
+#include "otfluid/diagnostics.hpp"
