@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -44,6 +45,31 @@ std::string clock_text(double seconds) {
 
 }  // namespace
 
+otfluid::InteriorAirReport measure_interior_air(const otfluid::Stepper& stepper) {
+    const otfluid::OtResult& ot = stepper.solve();
+    const otfluid::State& state = stepper.state();
+    otfluid::InteriorAirReport report;
+    if (!stepper.def().free_surface || ot.weights.size() != state.positions.size() ||
+        ot.diagram.cells.size() != state.positions.size()) {
+        for (const otfluid::Cell& cell : ot.diagram.cells) {
+            report.fluid_cells += !cell.empty();
+            report.fluid_area += cell.area;
+        }
+        return report;
+    }
+    const bool has_boundaries = std::any_of(ot.diagram.cells.begin(), ot.diagram.cells.end(),
+                                            [](const otfluid::Cell& cell) { return !cell.boundary.empty(); });
+    if (has_boundaries) return otfluid::interior_air(ot.diagram, state.positions, ot.weights);
+    // The solve kept no boundaries (no frame at this step): the same diagram again, with them.
+    otfluid::DiagramDef def;
+    def.box = stepper.def().box;
+    def.air_weight = 0.0;
+    def.backend = stepper.def().solver.backend;
+    def.keep_boundaries = true;
+    const otfluid::PowerDiagram diagram = otfluid::compute_power_diagram(state.positions, ot.weights, def);
+    return otfluid::interior_air(diagram, state.positions, ot.weights);
+}
+
 std::string duration_text(double ms) {
     return ms >= 1000.0 ? otfluid::rounded_text(ms / 1000.0, 3) + " s" : otfluid::rounded_text(ms, 3) + " ms";
 }
@@ -52,7 +78,8 @@ bool MetricsRow::finite() const {
     bool all = true;
     for (const double v : {time, max_relative_area_error, fluid_volume, energies.kinetic, energies.potential,
                            energies.spring, energies.total(), centre_of_mass.x, centre_of_mass.y, profile.solve_ms,
-                           profile.integrate_ms, profile.walls_ms, output_ms})
+                           profile.integrate_ms, profile.walls_ms, output_ms, interior_air.interior_air,
+                           interior_air.fluid_fraction()})
         all = all && std::isfinite(v);
     visit_solve_phases(profile.solve, [&](std::string_view, double v) { all = all && std::isfinite(v); });
     return all;
@@ -71,6 +98,7 @@ MetricsRow measure(const otfluid::Stepper& stepper, const otfluid::StepReport& r
     row.energies = stepper.energies();
     row.centre_of_mass = stepper.centre_of_mass();
     row.profile = report.profile;
+    row.interior_air = measure_interior_air(stepper);
     return row;
 }
 
@@ -82,6 +110,7 @@ std::string MetricsFile::header() {
         text += ",solve_";
         text += name;
     });
+    text += ",isolated_cells,surface_cells,air_pockets,interior_air,fluid_fraction";
     return text;
 }
 
@@ -106,6 +135,13 @@ void MetricsFile::append(const MetricsRow& row) {
         line += ',';
         line += milliseconds(ms);
     });
+    const otfluid::InteriorAirReport& air = row.interior_air;
+    for (const std::string& cell : {std::to_string(air.isolated_cells), std::to_string(air.surface_cells),
+                                    std::to_string(air.air_pockets), format_double(air.interior_air),
+                                    format_double(air.fluid_fraction())}) {
+        line += ',';
+        line += cell;
+    }
     line += '\n';
     // One write and a flush per line: a reader (or a run killed half-way) never sees half a row.
     out_ << line << std::flush;

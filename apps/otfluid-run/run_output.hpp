@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "otfluid/diagnostics.hpp"
 #include "otfluid/scene.hpp"
 #include "otfluid/stepper.hpp"
 
@@ -28,12 +29,17 @@ struct MetricsRow {
     otfluid::Vec2 centre_of_mass;     // weighted by the masses ρ_i λ_i
     otfluid::StepProfile profile;
     double output_ms = 0.0;           // frame and dump of this step
+    otfluid::InteriorAirReport interior_air;  // the last columns (docs/cli.md): air opened inside the fluid
 
     bool finite() const;              // only finite rows are written
 };
 
 // The row of the stepper's current state, from the report of the step (or initial solve) that made it.
 MetricsRow measure(const otfluid::Stepper& stepper, const otfluid::StepReport& report, const otfluid::SceneDef& scene);
+
+// The interior air of the stepper's current solve (otfluid/diagnostics.hpp); builds the diagram again with
+// its boundaries when the solve kept none. Zero counts and a fluid fraction of 1 without a free surface.
+otfluid::InteriorAirReport measure_interior_air(const otfluid::Stepper& stepper);
 
 // metrics.csv: the header when opened, then one complete, flushed line per append. Throws otfluid::Error.
 class MetricsFile {
