@@ -1,5 +1,6 @@
 // Shared by the tests: reproducible random inputs (a fixed 64-bit generator and our own uniform
-// draw, so the numbers do not depend on the standard library's distributions), and scratch files.
+// draw, so the numbers do not depend on the standard library's distributions), scratch files, and
+// presets shrunk to a few hundred particles.
 #pragma once
 
 #include <cmath>
@@ -11,7 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "otfluid/error.hpp"
 #include "otfluid/geometry.hpp"
+#include "otfluid/scene.hpp"
 
 namespace otfluid::test {
 
@@ -93,6 +96,30 @@ inline std::vector<Vec2> jittered_grid(std::size_t k, std::uint64_t seed) {
             sites.push_back({(static_cast<double>(a) + 0.5 + 0.3 * random.uniform(-1.0, 1.0)) / static_cast<double>(k),
                              (static_cast<double>(b) + 0.5 + 0.3 * random.uniform(-1.0, 1.0)) / static_cast<double>(k)});
     return sites;
+}
+
+// Overrides that shrink a preset to about `total` particles: shared by area among the fluids; a lattice
+// or hydrostatic fluid takes the count its error message suggests ("try N") instead.
+inline std::vector<std::string> small_preset_overrides(const std::string& name, long total) {
+    const SceneDef scene = preset_scene(name);
+    std::vector<std::string> overrides;
+    for (std::size_t f = 0; f < scene.fluids.size(); ++f)
+        overrides.push_back("fluid." + std::to_string(f) + ".particles=" +
+                            std::to_string(std::max(1L, total / static_cast<long>(scene.fluids.size()))));
+    for (int attempt = 0; attempt < 8; ++attempt) {
+        try {
+            (void)preset_scene(name, overrides);
+            return overrides;
+        } catch (const Error& e) {
+            const std::string message = e.what();
+            const auto at = message.find("try ");
+            const auto key = message.find(": fluid.");
+            if (at == std::string::npos || key == std::string::npos) throw;
+            const std::size_t f = std::stoul(message.substr(key + 8));
+            overrides[f] = "fluid." + std::to_string(f) + ".particles=" + std::to_string(std::stol(message.substr(at + 4)));
+        }
+    }
+    return overrides;
 }
 
 }  // namespace otfluid::test

@@ -349,7 +349,8 @@ TEST_CASE("otfluid-run: a short run writes metrics, frames, the animation, dumps
                                    "fluid_volume", "kinetic_energy", "potential_energy", "spring_energy", "total_energy",
                                    "com_x", "com_y", "solve_ms", "integrate_ms", "walls_ms", "output_ms",
                                    "solve_start_ms", "solve_jacobian_ms", "solve_factorisation_ms",
-                                   "solve_linear_solve_ms", "solve_line_search_ms", "solve_diagram_ms"});
+                                   "solve_linear_solve_ms", "solve_line_search_ms", "solve_diagram_ms",
+                                   "isolated_cells", "surface_cells", "air_pockets", "interior_air", "fluid_fraction"});
     REQUIRE(metrics.rows.size() == 4);
     for (std::size_t k = 0; k < 4; ++k) {
         CHECK(metrics.number(k, "step") == static_cast<double>(k));
@@ -357,6 +358,15 @@ TEST_CASE("otfluid-run: a short run writes metrics, frames, the animation, dumps
         CHECK(metrics.rows[k][2] == "newton");
         CHECK(metrics.number(k, "max_relative_area_error") <= expected.solver.tolerance);
         CHECK(std::abs(metrics.number(k, "fluid_volume") - expected.fluid_volume()) <= 1e-5 * expected.fluid_volume());
+        // The interior air (docs/cli.md): a settled drop starts at zero pressure, with pockets between cells.
+        CHECK(metrics.number(k, "surface_cells") > 0.0);
+        CHECK(metrics.number(k, "air_pockets") >= 0.0);
+        CHECK(metrics.number(k, "fluid_fraction") > 0.9);
+        CHECK(metrics.number(k, "fluid_fraction") <= 1.0);
+        CHECK_THAT(metrics.number(k, "fluid_fraction"),
+                   Catch::Matchers::WithinRel(metrics.number(k, "fluid_volume") /
+                                                  (metrics.number(k, "fluid_volume") + metrics.number(k, "interior_air")),
+                                              1e-12));
     }
     CHECK(metrics.number(0, "kinetic_energy") == 0.0);
     CHECK(metrics.number(3, "kinetic_energy") > 0.0);
@@ -413,6 +423,22 @@ TEST_CASE("otfluid-run: dumps every N steps, frames only to the GIF", "[cli]") {
                                    "summary.json"});
     CHECK(decode_gif(folder / "out" / "animation.gif").frames == 4);   // steps 0, 2, 4 and the final state 5
     CHECK(read_metrics(folder / "out" / "metrics.csv").rows.size() == 6);
+}
+
+TEST_CASE("otfluid-run: the interior-air columns are the same whether the step drew a frame or not", "[cli]") {
+    // With a frame the solve kept its cell boundaries; without, measure_interior_air builds them again.
+    const fs::path folder = scratch_folder("interior-air");
+    REQUIRE(run_app(folder, small_drop + " --steps 4 --frame-every 2 --image-size 32 --no-gif --out framed").code == 0);
+    REQUIRE(run_app(folder, small_drop + " --steps 4 --no-frames --no-gif --out bare").code == 0);
+    const Metrics framed = read_metrics(folder / "framed" / "metrics.csv");
+    const Metrics bare = read_metrics(folder / "bare" / "metrics.csv");
+    REQUIRE(framed.rows.size() == 5);
+    REQUIRE(bare.rows.size() == 5);
+    for (std::size_t k = 0; k < 5; ++k)
+        for (const char* column : {"isolated_cells", "surface_cells", "air_pockets", "interior_air", "fluid_fraction"}) {
+            INFO("step " << k << " " << column);
+            CHECK(framed.number(k, column) == bare.number(k, column));
+        }
 }
 
 TEST_CASE("otfluid-run: an output folder holding a run is refused unless --overwrite", "[cli]") {
@@ -538,10 +564,8 @@ TEST_CASE("otfluid-run: every preset runs a few steps at small N and its outputs
             const fs::path folder = scratch_folder("preset-" + name);
             std::string arguments = "--preset " + name + " --steps 2 --frame-every 1 --image-size 48 --quiet --out out";
             const otfluid::SceneDef scene = otfluid::preset_scene(name);
-            // The tank's lattice fixes its particle count; the others shrink to keep the test fast.
-            if (name != "tank")
-                for (std::size_t f = 0; f < scene.fluids.size(); ++f)
-                    arguments += " --set fluid." + std::to_string(f) + ".particles=" + std::to_string(120 / scene.fluids.size());
+            // Shrunk to keep the test fast (lattices to a count that fills their regions).
+            for (const std::string& set : otfluid::test::small_preset_overrides(name, 120)) arguments += " --set " + set;
             const Outcome outcome = run_app(folder, arguments);
             INFO(outcome.err);
             REQUIRE(outcome.code == 0);

@@ -9,10 +9,13 @@
 #include <string>
 #include <vector>
 
+#include "otfluid/diagnostics.hpp"
 #include "otfluid/error.hpp"
 #include "otfluid/ot_solver.hpp"
 #include "otfluid/scene.hpp"
+#include "otfluid/state_io.hpp"
 #include "otfluid/stepper.hpp"
+#include "support.hpp"
 
 using namespace otfluid;
 using Catch::Matchers::Contains;
@@ -86,10 +89,11 @@ TEST_CASE("presets: drop first, each parses and makes a simulation of the right 
         REQUIRE(sim.state.positions.size() == n);
         REQUIRE(sim.state.velocities.size() == n);
         REQUIRE(sim.stepper.target_areas.size() == n);
-        // Relaxed fluids are settled on their OT cells, whose last weights are the warm start of step 0.
-        const bool all_hydrostatic = std::all_of(scene.fluids.begin(), scene.fluids.end(),
-                                                 [](const FluidDef& f) { return f.layout == Layout::hydrostatic; });
-        CHECK(sim.state.weights.empty() == all_hydrostatic);
+        // Relaxed fluids are settled on their OT cells, whose last weights are the warm start of step 0, and a
+        // hydrostatic stack in the scene's own box gives its weights; dam-break's column settles behind a gate,
+        // whose weights are not the scene's.
+        CHECK(sim.state.weights.empty() == (name == "dam-break"));
+        if (!sim.state.weights.empty()) CHECK(sim.state.weights.size() == n);
         for (const Vec2 v : sim.state.velocities) CHECK(v == Vec2{});
         for (const Vec2 p : sim.state.positions) CHECK(scene.box.contains(p));
         double total = 0.0;
@@ -127,10 +131,10 @@ TEST_CASE("presets: documented softness and air", "[scene]") {
     CHECK_THAT(softness(preset_scene("course"), 0), WithinAbs(3.73, 0.01));
     CHECK_THAT(softness(preset_scene("dam-break"), 0), WithinAbs(0.099, 0.001));
     CHECK_THAT(softness(preset_scene("two-drops"), 1), WithinAbs(0.103, 0.001));
-    CHECK_THAT(softness(preset_scene("tank"), 0), WithinAbs(0.1003, 0.0001));
+    CHECK_THAT(softness(preset_scene("tank"), 0), WithinAbs(0.102, 0.001));
     const SceneDef rt = preset_scene("rayleigh-taylor");
-    CHECK_THAT(softness(rt, 0), WithinAbs(0.107, 0.001));
-    CHECK_THAT(softness(rt, 1), WithinAbs(0.0355, 0.0005));
+    CHECK_THAT(softness(rt, 0), WithinAbs(0.338, 0.001));
+    CHECK_THAT(softness(rt, 1), WithinAbs(0.113, 0.001));
     CHECK_FALSE(rt.free_surface());
     CHECK_FALSE(make_simulation(rt).stepper.free_surface);
     CHECK(preset_scene("drop").free_surface());
@@ -352,7 +356,8 @@ bool within(const Shape& shape, Vec2 p, double margin) {
 TEST_CASE("relaxed layout: the fluid starts at rest on its OT cells", "[scene]") {
     // Every relaxed particle sits at (nearly) the centroid of its cell: no spring force at t = 0, so a
     // drop falls as one body instead of dispersing (it did, before the layout settled on OT cells).
-    for (const char* name : {"drop", "dam-break", "two-drops"}) {
+    // dam-break's block rests on the floor and settles to its sag below the centroids instead (below).
+    for (const char* name : {"drop", "two-drops"}) {
         INFO("preset " << name);
         const SceneDef scene = preset_scene(name);
         const Simulation sim = make_simulation(scene);
@@ -381,11 +386,10 @@ TEST_CASE("relaxed layout: points inside their shapes and evenly spread", "[scen
         for (const FluidDef& fluid : scene.fluids) {
             const double h = std::sqrt(fluid.area() / fluid.particles);
             const std::size_t first = i;
-            // Settled on OT cells, the free surface rounds the region's corners and may bulge by up to a
-            // cell: every point lies within one cell size h of its region.
+            // Every point inside its region, even where the settled free surface bulges past it.
             for (int k = 0; k < fluid.particles; ++k, ++i) {
                 bool inside = false;
-                for (const Shape& shape : fluid.region) inside = inside || within(shape, sim.state.positions[i], h);
+                for (const Shape& shape : fluid.region) inside = inside || within(shape, sim.state.positions[i], 0.0);
                 CHECK(inside);
             }
             // Lloyd iterations leave no two points much closer than a cell size (random points would).
@@ -408,8 +412,12 @@ TEST_CASE("relaxed layout: points inside their shapes and evenly spread", "[scen
 }
 
 TEST_CASE("perturbation: y += a cos(2πk x/W) sin(πy/H), inside the box", "[scene]") {
-    const SceneDef flat = preset_scene("rayleigh-taylor", std::vector<std::string>{"initial.perturbation_amplitude=0.0"});
-    const SceneDef wavy = preset_scene("rayleigh-taylor");
+    const std::vector<std::string> small = test::small_preset_overrides("rayleigh-taylor", 400);
+    std::vector<std::string> flat_overrides = small, sine = small;
+    flat_overrides.push_back("initial.perturbation_amplitude=0.0");
+    sine.push_back("initial.perturbation_shape=sine");
+    const SceneDef flat = preset_scene("rayleigh-taylor", flat_overrides);
+    const SceneDef wavy = preset_scene("rayleigh-taylor", sine);
     const Simulation a = make_simulation(flat);
     const Simulation b = make_simulation(wavy);
     REQUIRE(a.state.positions.size() == b.state.positions.size());
@@ -421,8 +429,26 @@ TEST_CASE("perturbation: y += a cos(2πk x/W) sin(πy/H), inside the box", "[sce
     }
 }
 
-TEST_CASE("hydrostatic layout: the tank is a lattice at rest", "[scene]") {
-    const SceneDef scene = preset_scene("tank");
+namespace {
+// The tank as the closed-form square lattice of docs/math.md (H1)-(H4): 50 × 20 squares of side 0.02.
+std::vector<std::string> square_tank(std::vector<std::string> more = {}) {
+    more.insert(more.begin(), {"fluid.0.lattice=square", "fluid.0.particles=1000"});
+    return more;
+}
+
+// Kinetic over potential energy after `steps` steps of a scene solved to `tolerance`.
+double kinetic_ratio_after(const SceneDef& scene, int steps, double tolerance) {
+    const Simulation sim = make_simulation(scene);
+    StepperDef def = sim.stepper;
+    def.solver.tolerance = tolerance;
+    Stepper stepper(def, sim.state);
+    for (int k = 0; k < steps; ++k) REQUIRE(stepper.step().ok());
+    return stepper.energies().kinetic / stepper.energies().potential;
+}
+}  // namespace
+
+TEST_CASE("hydrostatic layout: the square tank is the closed-form lattice at rest", "[scene]") {
+    const SceneDef scene = preset_scene("tank", square_tank());
     const Simulation sim = make_simulation(scene);
     REQUIRE(sim.state.positions.size() == 1000);
     const double h = 0.02;
@@ -456,38 +482,334 @@ TEST_CASE("hydrostatic layout: the tank is a lattice at rest", "[scene]") {
 }
 
 TEST_CASE("hydrostatic layout: wrong lattices are errors that say what to change", "[scene]") {
-    const std::vector<std::string> odd{"fluid.0.particles=1001"};
-    CHECK_THROWS_WITH(preset_scene("tank", odd),
+    CHECK_THROWS_WITH(preset_scene("tank", square_tank({"fluid.0.particles=1001"})),
                       Contains("--set fluid.0.particles=1001: fluid.0.particles: 1001 particles are not whole rows of 50 "
                                "columns") &&
                           Contains("try 1000 particles"));
-    const std::vector<std::string> not_square{"fluid.0.particles=1092"};
-    CHECK_THROWS_WITH(preset_scene("tank", not_square), Contains("21 rows of 52 square cells"));
+    CHECK_THROWS_WITH(preset_scene("tank", square_tank({"fluid.0.particles=1092"})), Contains("21 rows of 52 square cells"));
     // The count the message suggests makes a tank that runs (docs/cli.md once suggested one that did not).
     for (const int requested : {400, 416, 1001, 1092, 5000}) {
         INFO("requested " << requested);
         std::string message;
         try {
-            (void)preset_scene("tank", std::vector<std::string>{"fluid.0.particles=" + std::to_string(requested)});
+            (void)preset_scene("tank", square_tank({"fluid.0.particles=" + std::to_string(requested)}));
         } catch (const Error& e) {
             message = e.what();
         }
         const auto at = message.find("try ");
         REQUIRE(at != std::string::npos);
         const int suggested = std::stoi(message.substr(at + 4));
-        const SceneDef fixed = preset_scene("tank", std::vector<std::string>{"fluid.0.particles=" + std::to_string(suggested)});
+        const SceneDef fixed = preset_scene("tank", square_tank({"fluid.0.particles=" + std::to_string(suggested)}));
         CHECK(make_simulation(fixed).state.positions.size() == static_cast<std::size_t>(suggested));
     }
-    const std::vector<std::string> floating{"fluid.0.region.0.min=[0.0, 0.1]"};
-    CHECK_THROWS_WITH(preset_scene("tank", floating), Contains("rests on its floor"));
-    const std::vector<std::string> soft{"simulation.epsilon=0.05"};
-    CHECK_THROWS_WITH(preset_scene("tank", soft), Contains("too soft") && Contains("smaller than 0.0319"));
+    CHECK_THROWS_WITH(preset_scene("tank", square_tank({"fluid.0.region.0.min=[0.0, 0.1]"})), Contains("rests on its floor"));
+    CHECK_THROWS_WITH(preset_scene("tank", square_tank({"simulation.epsilon=0.05"})),
+                      Contains("too soft") && Contains("smaller than 0.0319"));
     // Below S = 1/12 the top row's disks leave the bottom corners of their cells to the air (eq. (H4)).
-    const std::vector<std::string> stiff{"simulation.epsilon=0.0129"};
-    CHECK_THROWS_WITH(preset_scene("tank", stiff), Contains("too stiff") && Contains("at least 0.01303"));
-    const std::vector<std::string> just_soft_enough{"simulation.epsilon=0.01304"};
-    CHECK(make_simulation(preset_scene("tank", just_soft_enough)).state.positions.size() == 1000);
-    const std::vector<std::string> one_row{"fluid.0.particles=50", "fluid.0.region.0.max=[1.0, 0.02]"};
-    const Simulation single = make_simulation(preset_scene("tank", one_row));
+    CHECK_THROWS_WITH(preset_scene("tank", square_tank({"simulation.epsilon=0.0129"})),
+                      Contains("too stiff") && Contains("at least 0.01303"));
+    CHECK(make_simulation(preset_scene("tank", square_tank({"simulation.epsilon=0.01304"}))).state.positions.size() == 1000);
+    const Simulation single =
+        make_simulation(preset_scene("tank", square_tank({"fluid.0.particles=50", "fluid.0.region.0.max=[1.0, 0.02]"})));
     CHECK(single.state.positions.size() == 50);
+
+    // The hexagonal lattice: whole rows of round(sqrt(n W / H · √3/2)) columns, about √3/2 of a column high.
+    CHECK_THROWS_WITH(preset_scene("tank", std::vector<std::string>{"fluid.0.particles=1000"}),
+                      Contains("1000 particles are not whole rows of 47 columns") && Contains("try 1034 particles"));
+    // Layers share their columns and their lattice, and rest on one another.
+    const std::string two_layers =
+        "[simulation]\nepsilon = 0.012\n[[fluid]]\nname = \"bottom\"\ndensity = 2.0\nlayout = \"hydrostatic\"\n"
+        "particles = 1000\nregion = [{ shape = \"rectangle\", min = [0.0, 0.0], max = [1.0, 0.3] }]\n"
+        "[[fluid]]\nname = \"top\"\nlayout = \"hydrostatic\"\nparticles = 600\n"
+        "region = [{ shape = \"rectangle\", min = [0.0, 0.3], max = [1.0, 0.5] }]\n";
+    CHECK_THROWS_WITH(parse_scene(two_layers, "layers.toml"),
+                      Contains("layers.toml:7: fluid.0.particles: 1000 particles are not whole rows of 54 columns") &&
+                          Contains("try 1026"));
+    CHECK_THROWS_WITH(parse_scene(two_layers, "layers.toml", std::vector<std::string>{"fluid.0.particles=1026"}),
+                      Contains("fluid.1.particles: 600 particles are not whole rows of the 54 columns hydrostatic "
+                               "layers share (those of fluid.0)") &&
+                          Contains("try 648 particles"));
+    CHECK_THROWS_WITH(parse_scene(two_layers, "layers.toml",
+                                  std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=648",
+                                                           "fluid.1.region.0.min=[0.0, 0.31]"}),
+                      Contains("fluid.1.region.0") && Contains("is not the top 0.3 of fluid.0"));
+    CHECK_THROWS_WITH(parse_scene(two_layers, "layers.toml",
+                                  std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=648",
+                                                           "fluid.1.lattice=square"}),
+                      Contains("fluid.1.lattice: hydrostatic layers share their lattice"));
+    CHECK(make_simulation(parse_scene(two_layers, "layers.toml",
+                                      std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=648"}))
+              .setup.warning.empty());
+}
+
+TEST_CASE("hydrostatic layout: the hexagonal tank settles to a stable rest", "[scene]") {
+    const SceneDef tank = preset_scene("tank");
+    const Simulation sim = make_simulation(tank);
+    CHECK(sim.setup.warning.empty());
+    CHECK(sim.setup.settle_iterations > 0);
+    // Every particle its sag below its cell's centroid (eq. (H9)), checked by a solve of its own.
+    OtDef def = ot_def(sim.stepper);
+    def.solver.tolerance = 1e-11;
+    const OtResult ot = solve_ot(sim.state.positions, sim.stepper.target_areas, def, sim.state.weights);
+    REQUIRE(ot.converged());
+    const double h = std::sqrt(sim.stepper.target_areas[0]);
+    const double s = tank.simulation.epsilon * tank.simulation.epsilon * 9.81;
+    double worst = 0.0;
+    for (std::size_t i = 0; i < sim.state.positions.size(); ++i)
+        worst = std::max(worst, norm(ot.diagram.cells[i].centroid - sim.state.positions[i] - Vec2{0.0, s}));
+    INFO("worst offset from rest " << worst / h << " h");
+    CHECK(worst < 1e-3 * h);
+    // Stable: what the settling left and the solver's tolerance stay small over 400 steps, where the
+    // square lattice's noise grows e-fold every ~7 steps.
+    const double hexagonal = kinetic_ratio_after(tank, 400, 1e-10);
+    const double square = kinetic_ratio_after(preset_scene("tank", square_tank()), 400, 1e-10);
+    INFO("KE/PE after 400 steps: hexagonal " << hexagonal << ", square " << square);
+    CHECK(hexagonal < 1e-5);
+    CHECK(square > 100.0 * hexagonal);
+}
+
+TEST_CASE("hydrostatic layout: stratified layers, the pressure continuous and hydrostatic across the interface", "[scene]") {
+    // Two layers on a square lattice (closed form (H5)-(H7)): heavy below, light above, air on top. The face
+    // pressure of a horizontal edge (docs/math.md (V2)) is the same from both sides and is ρ g × the depth.
+    const std::string text =
+        "[simulation]\nepsilon = 0.014\n[[fluid]]\nname = \"heavy\"\ndensity = 2.0\nlayout = \"hydrostatic\"\n"
+        "lattice = \"square\"\nparticles = 600\nregion = [{ shape = \"rectangle\", min = [0.0, 0.0], max = [1.0, 0.24] }]\n"
+        "[[fluid]]\nname = \"light\"\nlayout = \"hydrostatic\"\nlattice = \"square\"\nparticles = 400\n"
+        "region = [{ shape = \"rectangle\", min = [0.0, 0.24], max = [1.0, 0.4] }]\n";
+    const SceneDef scene = parse_scene(text, "layers.toml");
+    const Simulation sim = make_simulation(scene);
+    REQUIRE(sim.state.positions.size() == 1000);
+    OtDef def = ot_def(sim.stepper, true);
+    def.solver.tolerance = 1e-12;
+    const OtResult ot = solve_ot(sim.state.positions, sim.stepper.target_areas, def, sim.state.weights);
+    REQUIRE(ot.converged());
+    const double h = 0.02, eps2 = 0.014 * 0.014, g = 9.81;
+    const auto expected = [&](double y) { return y >= 0.24 ? g * (0.4 - y) : g * 0.16 + 2.0 * g * (0.24 - y); };
+    double worst = 0.0, worst_jump = 0.0;
+    int faces = 0;
+    for (const SharedEdge& edge : ot.diagram.edges) {
+        const Vec2 a = sim.state.positions[static_cast<std::size_t>(edge.i)];
+        const Vec2 b = sim.state.positions[static_cast<std::size_t>(edge.j)];
+        if (std::abs(a.x - b.x) > 1e-9 || std::max(a.y, b.y) > 0.37) continue;  // horizontal faces below the top row
+        // The face is the lower cell's top edge.
+        const std::size_t lower = a.y < b.y ? static_cast<std::size_t>(edge.i) : static_cast<std::size_t>(edge.j);
+        const std::size_t upper = lower == static_cast<std::size_t>(edge.i) ? static_cast<std::size_t>(edge.j)
+                                                                             : static_cast<std::size_t>(edge.i);
+        double top = -1e300;
+        for (const CellVertex& v : ot.diagram.cells[lower].boundary) top = std::max(top, v.start.y);
+        const auto face_pressure = [&](std::size_t i) {
+            const double dy = top - sim.state.positions[i].y;
+            return (ot.weights[i] - h * h / 12.0 - dy * dy) / (2.0 * eps2);
+        };
+        worst_jump = std::max(worst_jump, std::abs(face_pressure(lower) - face_pressure(upper)));
+        worst = std::max(worst, std::abs(face_pressure(lower) - expected(top)));
+        ++faces;
+    }
+    const double scale = expected(0.0);
+    INFO(faces << " faces: worst jump " << worst_jump / scale << ", worst error " << worst / scale << " of the floor pressure");
+    CHECK(faces > 800);
+    CHECK(worst_jump < 1e-7 * scale);
+    CHECK(worst < 1e-6 * scale);
+}
+
+TEST_CASE("hydrostatic layout: a Rayleigh–Taylor stack starts at rest, up to its perturbation", "[scene]") {
+    std::vector<std::string> small = test::small_preset_overrides("rayleigh-taylor", 500);
+    std::vector<std::string> flat = small;
+    flat.push_back("initial.perturbation_amplitude=0.0");
+    // At rest without the perturbation: no spring burst, only what the settling left.
+    const double rest = kinetic_ratio_after(preset_scene("rayleigh-taylor", flat), 40, 1e-10);
+    INFO("KE/PE after 40 steps at rest " << rest);
+    CHECK(rest < 1e-6);
+    // With it, the motion is linear in the amplitude: half the displacement, a quarter of the energy.
+    const auto kinetic_with = [&](const std::string& amplitude) {
+        std::vector<std::string> overrides = small;
+        overrides.push_back("initial.perturbation_amplitude=" + amplitude);
+        return kinetic_ratio_after(preset_scene("rayleigh-taylor", overrides), 40, 1e-10);
+    };
+    const double full = kinetic_with("0.004");
+    const double half = kinetic_with("0.002");
+    INFO("KE/PE after 40 steps: a = 0.004: " << full << ", a = 0.002: " << half);
+    CHECK(full > 50.0 * rest);
+    CHECK_THAT(full / half, WithinRel(4.0, 0.1));
+
+    // The displacement is the eigenmode's: its projection on cos κx is a W/(2κ) (tanh(κH/2) · 2) (eq. (V4)).
+    std::vector<std::string> wavy = small;
+    wavy.push_back("initial.perturbation_amplitude=0.004");
+    const Simulation a = make_simulation(preset_scene("rayleigh-taylor", flat));
+    const Simulation b = make_simulation(preset_scene("rayleigh-taylor", wavy));
+    const double kappa = 2.0 * std::numbers::pi;
+    double projection = 0.0, wall_flux = 0.0;
+    for (std::size_t i = 0; i < a.state.positions.size(); ++i) {
+        const Vec2 p = a.state.positions[i];
+        const Vec2 moved = b.state.positions[i] - p;
+        projection += a.stepper.target_areas[i] * moved.y * std::cos(kappa * p.x);
+        if (p.x < 0.02 || p.x > 0.98) wall_flux = std::max(wall_flux, std::abs(moved.x));
+    }
+    const double expected = 0.004 / (2.0 * kappa) * 2.0 * std::tanh(kappa * 0.25);
+    CHECK_THAT(projection, WithinRel(expected, 0.03));
+    CHECK(wall_flux < 0.004 * kappa * 0.02 * 1.1);
+}
+
+TEST_CASE("a column on the floor fills its rectangle at step 0, relaxed or hydrostatic", "[scene]") {
+    // dam-break: the column rests behind a gate at x = 0.4, removed at t = 0 (relaxed: settled towards that
+    // rest for relax_iterations iterations; hydrostatic: to rest). At the first solve its particles lie in
+    // the region, no air opens inside it, and its front is at the gate.
+    const std::vector<std::string> hydrostatic{"fluid.0.layout=hydrostatic", "fluid.0.particles=1008"};
+    for (const auto& overrides : {std::vector<std::string>{}, hydrostatic}) {
+        const SceneDef scene = preset_scene("dam-break", overrides);
+        INFO("layout " << to_string(scene.fluids[0].layout));
+        const Simulation sim = make_simulation(scene);
+        CHECK(sim.setup.warning.empty());
+        const Shape& block = scene.fluids[0].region[0];
+        for (const Vec2 p : sim.state.positions) CHECK(block.contains(p));
+        const Stepper stepper(sim.stepper, sim.state, {.keep_boundaries = true});
+        REQUIRE(stepper.initial_report().ok());
+        const double h = std::sqrt(sim.stepper.target_areas[0]);
+        double front = 0.0;
+        for (const Cell& cell : stepper.solve().diagram.cells) {
+            bool on_floor = false;
+            for (const CellVertex& v : cell.boundary) on_floor = on_floor || v.start.y < 1e-12;
+            if (!on_floor) continue;
+            for (const CellVertex& v : cell.boundary) front = std::max(front, v.start.x);
+        }
+        INFO("front at " << front << ", h = " << h);
+        CHECK(std::abs(front - 0.4) < 0.25 * h);
+        const InteriorAirReport air = interior_air(stepper.solve().diagram, sim.state.positions, stepper.solve().weights);
+        INFO(air.air_pockets << " pockets, fluid fraction " << air.fluid_fraction());
+        CHECK(air.fluid_fraction() > 0.999);
+        CHECK(air.isolated_cells == 0);
+    }
+}
+
+TEST_CASE("initial velocity: constants and expressions in x, y, written back as given", "[scene]") {
+    const std::string vortex = "velocity = [\"sin(pi * x) * cos(pi * y)\", \"-cos(pi * x) * sin(pi * y)\"]";
+    const SceneDef scene = parse_scene(scene_text("", vortex), "v.toml");
+    CHECK(scene.fluids[0].velocity.x == "sin(pi * x) * cos(pi * y)");
+    const Simulation sim = make_simulation(scene);
+    for (std::size_t i = 0; i < sim.state.positions.size(); ++i) {
+        const Vec2 p = sim.state.positions[i];
+        const double pi = std::numbers::pi;
+        CHECK_THAT(sim.state.velocities[i].x, WithinAbs(std::sin(pi * p.x) * std::cos(pi * p.y), 1e-14));
+        CHECK_THAT(sim.state.velocities[i].y, WithinAbs(-std::cos(pi * p.x) * std::sin(pi * p.y), 1e-14));
+    }
+    // Numbers stay numbers, expressions strings; the scene reads back equal.
+    const SceneDef mixed = parse_scene(scene_text("", "velocity = [0.5, \"2 * y\"]"), "v.toml");
+    const std::string written = to_toml(mixed);
+    CHECK_THAT(written, Contains("velocity = [0.5, \"2 * y\"]"));
+    check_same(parse_scene(written, "written.toml"), mixed);
+    check_same(parse_scene(to_toml(scene), "written.toml"), scene);
+    const Simulation constant = make_simulation(parse_scene(scene_text("", "velocity = [0.0, -1]"), "v.toml"));
+    for (const Vec2 v : constant.state.velocities) CHECK(v == Vec2{0.0, -1.0});
+    // Overrides take the same TOML.
+    const SceneDef drop = preset_scene("drop", std::vector<std::string>{"fluid.0.velocity=[\"-100 * (x - 0.5)\", 0.0]"});
+    CHECK(drop.fluids[0].velocity == VelocityDef{"-100 * (x - 0.5)", "0.0"});
+}
+
+TEST_CASE("initial velocity: bad expressions name the file, line, key, component and muparser's reason", "[scene]") {
+    CHECK_THAT(error_of(scene_text("", "velocity = [\"-100*x\", \"sin(\"]")),
+               Contains("bad.toml:10: fluid.0.velocity = [\"-100*x\", \"sin(\"]: its y component \"sin(\": Unexpected "
+                        "end of expression at position 5"));
+    CHECK_THAT(error_of(scene_text("", "velocity = [\"z + 1\", 0.0]")),
+               Contains("its x component \"z + 1\": Unexpected token \"z\" found at position 0"));
+    CHECK_THAT(error_of(scene_text("", "velocity = [\" \", 0.0]")), Contains("its x component is empty"));
+    CHECK_THAT(error_of(scene_text("", "velocity = [1.0, 2.0, 3.0]")), Contains("bad.toml:10: fluid.0.velocity") &&
+                                                                         Contains("expected [x, y], each a number"));
+    CHECK_THAT(error_of(scene_text("", "velocity = [true, 0.0]")), Contains("got a boolean"));
+    CHECK_THAT(error_of(scene_text("", "velocity = [nan, 0.0]")), Contains("must be finite"));
+    CHECK_THAT(error_of(scene_text(), {"fluid.0.velocity=[\"sqrt(\", 0]"}),
+               Contains("--set fluid.0.velocity=[\"sqrt(\", 0]: fluid.0.velocity"));
+    // Parses, but is not finite at some particle: make_simulation says where.
+    const SceneDef bad = parse_scene(scene_text("", "velocity = [\"sqrt(x - 0.5)\", 0.0]"), "v.toml");
+    CHECK_THROWS_WITH(make_simulation(bad), Contains("scene t: fluid.0.velocity = [\"sqrt(x - 0.5)\", 0.0]") &&
+                                                Contains("must be finite"));
+}
+
+TEST_CASE("lattice layout: square and hexagonal lattices filling rectangles and disks", "[scene]") {
+    const std::string rectangle = "[[fluid]]\nlayout = \"lattice\"\nlattice = \"square\"\nparticles = 200\n"
+                                  "region = [{ shape = \"rectangle\", min = [0.0, 0.0], max = [1.0, 0.5] }]\n";
+    const Simulation square = make_simulation(parse_scene(rectangle, "l.toml"));
+    REQUIRE(square.state.positions.size() == 200);
+    // 20 columns of 10 rows, at the middles of their cells, row by row.
+    for (int k = 0; k < 10; ++k)
+        for (int j = 0; j < 20; ++j)
+            CHECK(norm(square.state.positions[static_cast<std::size_t>(20 * k + j)] - Vec2{(j + 0.5) / 20.0, (k + 0.5) / 20.0}) < 1e-15);
+    const Simulation hexagonal =
+        make_simulation(parse_scene(rectangle, "l.toml", std::vector<std::string>{"fluid.0.lattice=hexagonal",
+                                                                                 "fluid.0.particles=170"}));
+    REQUIRE(hexagonal.state.positions.size() == 170);
+    CHECK_THAT(hexagonal.state.positions[0].x, WithinAbs(0.25 / 17.0, 1e-15));   // rows staggered by half a column
+    CHECK_THAT(hexagonal.state.positions[17].x, WithinAbs(0.75 / 17.0, 1e-15));
+    CHECK_THAT(error_of(rectangle, {"fluid.0.particles=201"}),
+               Contains("fluid.0.particles = 201: 201 particles make no square lattice filling the 1.0 × 0.5 rectangle") &&
+                   Contains("try 200"));
+
+    // A disk holds the points of whole shells around its centre: 1, then 5, 9, 13, 21, ... on a square one.
+    const std::string disk = "[[fluid]]\nlayout = \"lattice\"\nlattice = \"square\"\nparticles = 5\n"
+                             "region = [{ shape = \"disk\", centre = [0.5, 0.5], radius = 0.2 }]\n";
+    const Simulation five = make_simulation(parse_scene(disk, "d.toml"));
+    CHECK(five.state.positions[0] == Vec2{0.5, 0.5});
+    for (std::size_t i = 1; i < 5; ++i) CHECK_THAT(norm(five.state.positions[i] - Vec2{0.5, 0.5}), WithinRel(0.2 / 1.207106781, 1e-9));
+    CHECK_THAT(error_of(disk, {"fluid.0.particles=6"}), Contains("6 particles cut a shell") && Contains("try 5 or 9"));
+    const Simulation seven =
+        make_simulation(parse_scene(disk, "d.toml", std::vector<std::string>{"fluid.0.lattice=hexagonal", "fluid.0.particles=7"}));
+    for (std::size_t i = 1; i < 7; ++i) CHECK_THAT(norm(seven.state.positions[i] - Vec2{0.5, 0.5}), WithinRel(0.2 / ((1.0 + std::sqrt(3.0)) / 2.0), 1e-9));
+    for (const Vec2 p : seven.state.positions) CHECK(squared_norm(p - Vec2{0.5, 0.5}) < 0.04);
+    // Unsettled: the particles stay exactly where the lattice put them, however many steps' solves follow.
+    CHECK(seven.state.velocities == std::vector<Vec2>(7, Vec2{}));
+}
+
+TEST_CASE("file layout: positions and velocities from a CSV file or a state dump", "[scene]") {
+    namespace fs = std::filesystem;
+    const fs::path folder = test::scratch_folder("scene", "file-layout");
+    test::write_text(folder / "start.csv", "x,y,vx,vy\n0.25,0.5,1.0,-1.0\n0.5,0.5,0.0,0.5\n0.75,0.5,-1.0,0.0\n");
+    const std::string text = "[[fluid]]\nlayout = \"file\"\nfile = \"start.csv\"\nparticles = 3\n"
+                             "region = [{ shape = \"rectangle\", min = [0.0, 0.0], max = [1.0, 0.2] }]\n";
+    test::write_text(folder / "scene.toml", text);
+    // Relative to the scene file's folder, kept absolute.
+    const SceneDef scene = load_scene(folder / "scene.toml");
+    CHECK(fs::path(scene.fluids[0].file) == (folder / "start.csv").lexically_normal());
+    check_same(parse_scene(to_toml(scene), "written.toml"), scene);
+    const Simulation sim = make_simulation(scene);
+    CHECK(sim.state.positions == std::vector<Vec2>{{0.25, 0.5}, {0.5, 0.5}, {0.75, 0.5}});
+    CHECK(sim.state.velocities == std::vector<Vec2>{{1.0, -1.0}, {0.0, 0.5}, {-1.0, 0.0}});
+    CHECK_THAT(sim.stepper.target_areas[0], WithinRel(0.2 / 3.0, 1e-15));
+    // A velocity other than the default replaces the file's.
+    const Simulation moving = make_simulation(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.velocity=[0.0, \"x\"]"}));
+    CHECK(moving.state.velocities[2] == Vec2{0.0, 0.75});
+
+    // A dump of a two-fluid run: each fluid reads its own rows.
+    const SceneDef two = preset_scene("two-drops", std::vector<std::string>{"fluid.0.particles=40", "fluid.1.particles=30"});
+    const Simulation run = make_simulation(two);
+    Stepper stepper(run.stepper, run.state);
+    for (int k = 0; k < 3; ++k) REQUIRE(stepper.step().ok());
+    write_state_dump(folder / "dump.csv", make_state_dump(stepper));
+    const std::string dump = (folder / "dump.csv").string();
+    const SceneDef resumed = preset_scene("two-drops", std::vector<std::string>{
+        "fluid.0.particles=40", "fluid.1.particles=30", "fluid.0.layout=file", "fluid.1.layout=file",
+        "fluid.0.file=" + dump, "fluid.1.file=" + dump});
+    const Simulation again = make_simulation(resumed);
+    CHECK(again.state.positions == stepper.state().positions);
+    CHECK(again.state.velocities == stepper.state().velocities);
+
+    // Errors name the key, the file and what is wrong.
+    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.particles=4"}),
+                      Contains("fluid.0.file = \"") && Contains("3 particles, but fluid.0.particles = 4: set it to 3"));
+    test::write_text(folder / "outside.csv", "x,y\n0.5,1.5\n");
+    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=" + (folder / "outside.csv").string(),
+                                                                                "fluid.0.particles=1"}),
+                      Contains("outside.csv:2: the particle at [0.5, 1.5] lies outside the box"));
+    test::write_text(folder / "half.csv", "x,y,vx\n0.5,0.5,1.0\n");
+    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=" + (folder / "half.csv").string(),
+                                                                                "fluid.0.particles=1"}),
+                      Contains("both vx and vy, or neither"));
+    test::write_text(folder / "no_y.csv", "x\n0.5\n");
+    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=" + (folder / "no_y.csv").string(),
+                                                                                "fluid.0.particles=1"}),
+                      Contains("no column \"y\""));
+    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=missing.csv"}),
+                      Contains("--set fluid.0.file=missing.csv: fluid.0.file") && Contains("no such file"));
+    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.layout=relaxed"}),
+                      Contains("only layout = \"file\" reads a file"));
+    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=\"\""}),
+                      Contains("layout = \"file\" needs the file"));
 }

@@ -10,6 +10,7 @@
 #include "otfluid/scene.hpp"
 #include "otfluid/stepper.hpp"
 #include "otfluid/threads.hpp"
+#include "support.hpp"
 
 using namespace otfluid;
 using Catch::Matchers::WithinAbs;
@@ -85,13 +86,8 @@ TEST_CASE("drop: the centre of mass falls and every cell holds its target area e
 TEST_CASE("every preset steps at small N", "[stepper]") {
     for (const std::string& name : preset_names()) {
         DYNAMIC_SECTION(name) {
-            SceneDef scene = preset_scene(name);
-            std::vector<std::string> overrides;
-            // The tank's lattice fixes its count; the others shrink to keep the test fast.
-            if (name != "tank")
-                for (std::size_t f = 0; f < scene.fluids.size(); ++f)
-                    overrides.push_back("fluid." + std::to_string(f) + ".particles=" + std::to_string(200 / scene.fluids.size()));
-            scene = preset_scene(name, overrides);
+            // Shrunk to keep the test fast (lattices to a count that fills their regions).
+            const SceneDef scene = preset_scene(name, test::small_preset_overrides(name, 200));
             const Simulation sim = make_simulation(scene);
             Stepper s(sim.stepper, sim.state);
             for (int k = 0; k < 3; ++k) {

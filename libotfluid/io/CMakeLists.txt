@@ -21,6 +21,6 @@ set_target_properties(otfluid_io PROPERTIES EXPORT_NAME io POSITION_INDEPENDENT_
 target_include_directories(otfluid_io
   PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>" "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>"
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
-target_link_libraries(otfluid_io PUBLIC otfluid::core PRIVATE PNG::PNG GIF::GIF tomlplusplus::tomlplusplus)
+target_link_libraries(otfluid_io PUBLIC otfluid::core PRIVATE PNG::PNG GIF::GIF tomlplusplus::tomlplusplus muparser::muparser)
 otfluid_set_warnings(otfluid_io)
 otfluid_install_library(otfluid_io Io "${CMAKE_CURRENT_SOURCE_DIR}/include")

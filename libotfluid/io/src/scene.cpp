@@ -2,6 +2,7 @@
 // scene_toml.cpp, the initial particle positions in scene_layout.cpp, the keys and their limits in
 // scene_schema.hpp (listed in docs/scenes.md).
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -71,6 +72,15 @@ std::string format_number(double value) {
     return text;
 }
 
+std::string velocity_component_text(const std::string& component) {
+    double value = 0.0;
+    const char* end = component.data() + component.size();
+    const auto [stop, error] = std::from_chars(component.data(), end, value);
+    if (error == std::errc{} && stop == end && std::isfinite(value) && format_number(value) == component)
+        return component;
+    return quoted_string(component);
+}
+
 std::string vec_text(Vec2 v) {
     // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "[" + std::string temporaries.
     std::string text = "[";
@@ -135,29 +145,51 @@ private:
     ScenePlan check_fluids() const {
         if (scene_.fluids.empty()) fail_about("fluid", "a scene needs at least one [[fluid]]");
         ScenePlan plan;
-        for (std::size_t f = 0; f < scene_.fluids.size(); ++f) plan.lattices.push_back(check_fluid(f));
+        for (std::size_t f = 0; f < scene_.fluids.size(); ++f) plan.particles.push_back(check_fluid(f));
         check_overlaps();
         const double volume = scene_.fluid_volume();
         const double box_area = scene_.box.area();
         if (volume > box_area * (1.0 + 1e-12))
             fail_about("fluid", "the fluids' total area " + format_number(volume) + " exceeds the box area " +
                                     format_number(box_area));
+        const bool any_hydrostatic = std::any_of(scene_.fluids.begin(), scene_.fluids.end(),
+                                                 [](const FluidDef& f) { return f.layout == Layout::hydrostatic; });
+        if (any_hydrostatic) plan.stack = hydrostatic_stack(scene_, where_);
+        check_perturbation(plan);
         return plan;
     }
 
-    std::optional<HydrostaticLattice> check_fluid(std::size_t f) const {
+    void check_perturbation(const ScenePlan& plan) const {
+        const InitialDef& initial = scene_.initial;
+        if (initial.perturbation_amplitude == 0.0 || initial.perturbation_shape != PerturbationShape::interface) return;
+        if (!plan.stack || plan.stack->layers.size() < 2)
+            fail("initial.perturbation_shape", toml_value(initial.perturbation_shape),
+                 "the interface perturbation displaces the interface of a stack of two or more hydrostatic layers, "
+                 "and this scene has " + std::string(plan.stack ? "one" : "none"));
+        if (initial.perturbation_wavenumber < 1)
+            fail("initial.perturbation_wavenumber", toml_value(initial.perturbation_wavenumber),
+                 "the interface perturbation needs a wavenumber of at least 1");
+    }
+
+    // A fluid's keys, shapes and layout; the positions of a lattice or file layout.
+    FileParticles check_fluid(std::size_t f) const {
         const FluidDef& fluid = scene_.fluids[f];
         const std::string key = fluid_key(f);
         check_table(key, fluid);
         if (fluid.region.empty()) fail_about(dotted(key, "region"), "a fluid needs at least one shape");
         for (std::size_t s = 0; s < fluid.region.size(); ++s) check_shape(f, s);
-        if (fluid.layout == Layout::hydrostatic) return hydrostatic_lattice(scene_, fluid, key, where_);
+        if (!fluid.file.empty() && fluid.layout != Layout::file)
+            fail(dotted(key, "file"), toml_value(fluid.file),
+                 "only layout = \"file\" reads a file (this fluid's layout is " + toml_value(fluid.layout) + ")");
+        if (fluid.layout == Layout::hydrostatic) return {};
+        if (fluid.layout == Layout::file) return file_layout(scene_, f, key, where_);
         const std::vector<int> counts = particles_per_shape(fluid);
         for (std::size_t s = 0; s < counts.size(); ++s)
             if (counts[s] == 0)
                 fail(dotted(key, "particles"), std::to_string(fluid.particles),
                      "too few: shape " + shape_key(f, s) + " gets none when the particles are shared by area");
-        return std::nullopt;
+        if (fluid.layout == Layout::lattice) return {lattice_layout(fluid, key, where_), {}};
+        return {};
     }
 
     std::string shape_name(std::size_t f, std::size_t s) const {
@@ -294,18 +326,72 @@ double milliseconds_since(Clock::time_point start) {
     return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
+void add_warning(SetupReport& setup, const std::string& warning) {
+    if (warning.empty()) return;
+    if (!setup.warning.empty()) setup.warning += "; ";
+    setup.warning += warning;
+}
+
+// A relaxed fluid that rests on the floor: one rectangle on the box's floor, gravity straight down.
+bool rests_on_floor(const SceneDef& scene, const FluidDef& fluid) {
+    const Vec2 g = scene.simulation.gravity;
+    return fluid.layout == Layout::relaxed && fluid.region.size() == 1 &&
+           fluid.region[0].kind == Shape::Kind::rectangle && g.x == 0.0 && g.y < 0.0 &&
+           std::abs(fluid.region[0].rectangle.min.y - scene.box.min.y) <= 1e-12 * scene.box.height();
+}
+
+// A relaxed fluid resting on the floor (a dam-break column) settles towards its hydrostatic rest between
+// the walls and gates of its rectangle's columns (docs/math.md (H9); relax_iterations iterations), as a
+// column held by a gate until t = 0: its cells then fill the rectangle to the gate, at a pressure that
+// holds them together. The settled weights are those of its own box, not the scene's.
+void settle_resting_fluid(const SceneDef& scene, std::size_t f, Simulation& simulation) {
+    State& state = simulation.state;
+    const FluidDef& fluid = scene.fluids[f];
+    const Box& region = fluid.region[0].rectangle;
+    std::vector<std::size_t> members;
+    for (std::size_t i = 0; i < state.positions.size(); ++i)
+        if (static_cast<std::size_t>(state.fluid[i]) == f) members.push_back(i);
+    std::vector<Vec2> positions;
+    std::vector<double> targets, weights;
+    for (const std::size_t i : members) {
+        positions.push_back(state.positions[i]);
+        targets.push_back(simulation.stepper.target_areas[i]);
+    }
+    const double sag = scene.simulation.epsilon * scene.simulation.epsilon * fluid.density * norm(scene.simulation.gravity);
+    const std::vector<double> sags(members.size(), sag);
+    OtDef def;
+    def.box = Box{{region.min.x, scene.box.min.y}, {region.max.x, scene.box.max.y}};
+    def.free_surface = region.max.y < scene.box.max.y - 1e-12 * scene.box.height();
+    def.solver = scene.solver;
+    const detail::StackSettling settling =
+        detail::settle_to_rest(positions, weights, targets, sags, def, scene.initial.relax_iterations);
+    if (!settling.warning.empty())
+        add_warning(simulation.setup, "settling fluid." + std::to_string(f) + " on the floor failed at once: " +
+                                          settling.warning + "; it starts as laid out");
+    simulation.setup.settle_iterations += settling.iterations;
+    for (std::size_t k = 0; k < members.size(); ++k) {
+        detail::keep_inside(fluid.region[0], positions[k]);
+        state.positions[members[k]] = positions[k];
+    }
+}
+
 // The relaxed layout spreads points within each region with Voronoi cells, but the first step sees OT
 // cells (targets met, disks at the free surface), whose centroids differ: the drop started with twice
 // its resting spring energy, which turned into 0.4 m/s of random motion and dispersed it before it
 // reached the floor. relax_iterations more iterations move each relaxed particle to the centroid of its
 // OT cell, so the fluid starts with every particle at its cell's centroid (no spring force), and the
-// last weights become the warm start of step 0. Hydrostatic particles stay where their layout put them.
-void settle_relaxed_fluids(const SceneDef& scene, Simulation& simulation) {
+// last weights become the warm start of step 0. Fluids resting on the floor settle towards their
+// hydrostatic rest instead (settle_resting_fluid); the other layouts' particles stay where they were put.
+void settle_relaxed_fluids(const SceneDef& scene, Simulation& simulation, std::span<const Shape* const> shape_of) {
     State& state = simulation.state;
+    for (std::size_t f = 0; f < scene.fluids.size(); ++f)
+        if (rests_on_floor(scene, scene.fluids[f]) && scene.initial.relax_iterations > 0)
+            settle_resting_fluid(scene, f, simulation);
     std::vector<char> movable(state.positions.size(), 0);
     bool any = false;
     for (std::size_t i = 0; i < state.positions.size(); ++i) {
-        movable[i] = scene.fluids[static_cast<std::size_t>(state.fluid[i])].layout == Layout::relaxed;
+        const FluidDef& fluid = scene.fluids[static_cast<std::size_t>(state.fluid[i])];
+        movable[i] = fluid.layout == Layout::relaxed && !rests_on_floor(scene, fluid);
         any = any || movable[i];
     }
     if (!any) return;
@@ -317,17 +403,43 @@ void settle_relaxed_fluids(const SceneDef& scene, Simulation& simulation) {
     for (int iteration = 0; iteration < scene.initial.relax_iterations; ++iteration) {
         const OtResult ot = solver.solve(state.positions, simulation.stepper.target_areas, def, state.weights);
         if (!ot.converged()) {
-            simulation.setup.warning = "settling the relaxed fluids stopped after " +
-                                       count_text(iteration, "iteration") + " of " +
-                                       std::to_string(scene.initial.relax_iterations) + ": the OT solve " +
-                                       std::string(to_string(ot.status)) + ": " + ot.reason +
-                                       "; the fluid starts less settled";
+            add_warning(simulation.setup, "settling the relaxed fluids stopped after " +
+                                              count_text(iteration, "iteration") + " of " +
+                                              std::to_string(scene.initial.relax_iterations) + ": the OT solve " +
+                                              std::string(to_string(ot.status)) + ": " + ot.reason +
+                                              "; the fluid starts less settled");
             return;
         }
         state.weights = ot.weights;
         ++simulation.setup.settle_iterations;
+        // A centroid of a cell cut by the free surface can lie past the region's edge: kept on it.
         for (std::size_t i = 0; i < state.positions.size(); ++i)
-            if (movable[i]) state.positions[i] = ot.diagram.cells[i].centroid;
+            if (movable[i]) {
+                state.positions[i] = ot.diagram.cells[i].centroid;
+                detail::keep_inside(*shape_of[i], state.positions[i]);
+            }
+    }
+}
+
+// Each fluid's `velocity` at its particles' final positions; a file's vx, vy where its fluid keeps the
+// default velocity.
+void set_velocities(const SceneDef& scene, const detail::ScenePlan& plan, State& state) {
+    std::size_t first = 0;
+    for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
+        const FluidDef& fluid = scene.fluids[f];
+        const std::size_t count = static_cast<std::size_t>(fluid.particles);
+        const std::span<Vec2> velocities(state.velocities.data() + first, count);
+        const std::vector<Vec2>& from_file = plan.particles[f].velocities;
+        if (fluid.velocity == VelocityDef{} && !from_file.empty()) {
+            std::copy(from_file.begin(), from_file.end(), velocities.begin());
+        } else if (fluid.velocity != VelocityDef{}) {
+            const std::string where = "scene " + scene.name + ": fluid." + std::to_string(f) +
+                                      ".velocity = " + detail::toml_value(fluid.velocity);
+            const std::vector<Vec2> values = detail::evaluate_velocity(
+                fluid.velocity, std::span<const Vec2>(state.positions.data() + first, count), where);
+            std::copy(values.begin(), values.end(), velocities.begin());
+        }
+        first += count;
     }
 }
 
@@ -335,24 +447,51 @@ void settle_relaxed_fluids(const SceneDef& scene, Simulation& simulation) {
 
 Simulation make_simulation(const SceneDef& scene) {
     const std::string where = "scene " + scene.name;
-    const detail::ScenePlan plan = detail::validate_scene(scene, [&](std::string_view) { return where; });
+    detail::ScenePlan plan = detail::validate_scene(scene, [&](std::string_view) { return where; });
     std::mt19937_64 random(scene.simulation.seed);
     Simulation simulation;
     State& state = simulation.state;
     StepperDef& stepper = simulation.stepper;
     auto start = Clock::now();
+    if (plan.stack) {
+        const detail::StackSettling settling = detail::settle_hydrostatic_stack(scene, *plan.stack);
+        simulation.setup.settle_iterations += settling.iterations;
+        add_warning(simulation.setup, settling.warning);
+        simulation.setup.settle_ms = milliseconds_since(start);
+        start = Clock::now();
+    }
+    // The stack's weights are the warm start when they are the weights of the whole scene: every fluid
+    // hydrostatic and the stack resting in the scene's own box (no gate).
+    const bool stack_weights = plan.stack && plan.stack->box == scene.box &&
+                               std::all_of(scene.fluids.begin(), scene.fluids.end(),
+                                           [](const FluidDef& f) { return f.layout == Layout::hydrostatic; });
     stepper.densities.clear();
+    std::vector<const Shape*> shape_of;  // relaxed particles: the shape they were placed in
     for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
         const FluidDef& fluid = scene.fluids[f];
-        const std::vector<Vec2> positions = plan.lattices[f] ? detail::hydrostatic_layout(scene, *plan.lattices[f])
-                                                             : detail::relaxed_layout(scene, fluid, random);
+        std::vector<Vec2> positions;
+        switch (fluid.layout) {
+            case Layout::hydrostatic: positions = detail::hydrostatic_layout(*plan.stack, f); break;
+            case Layout::lattice:
+            case Layout::file: positions = plan.particles[f].positions; break;
+            case Layout::relaxed: {
+                positions = detail::relaxed_layout(scene, fluid, random);
+                const std::vector<int> counts = detail::particles_per_shape(fluid);
+                for (std::size_t s = 0; s < counts.size(); ++s) shape_of.insert(shape_of.end(), counts[s], &fluid.region[s]);
+                break;
+            }
+        }
+        if (fluid.layout != Layout::relaxed) shape_of.insert(shape_of.end(), positions.size(), nullptr);
+        if (stack_weights) {
+            const std::vector<double> weights = detail::hydrostatic_weights(*plan.stack, f);
+            state.weights.insert(state.weights.end(), weights.begin(), weights.end());
+        }
         state.positions.insert(state.positions.end(), positions.begin(), positions.end());
         state.fluid.insert(state.fluid.end(), positions.size(), static_cast<int>(f));
         stepper.target_areas.insert(stepper.target_areas.end(), positions.size(),
                                     fluid.area() / static_cast<double>(fluid.particles));
         stepper.densities.push_back(fluid.density);
     }
-    state.velocities.assign(state.positions.size(), Vec2{});
     simulation.setup.layout_ms = milliseconds_since(start);
 
     stepper.box = scene.box;
@@ -364,9 +503,16 @@ Simulation make_simulation(const SceneDef& scene) {
     stepper.solver = scene.solver;
 
     start = Clock::now();
-    settle_relaxed_fluids(scene, simulation);
-    simulation.setup.settle_ms = milliseconds_since(start);
-    if (scene.initial.perturbation_amplitude != 0.0) detail::apply_perturbation(scene, state.positions);
+    state.velocities.assign(state.positions.size(), Vec2{});
+    settle_relaxed_fluids(scene, simulation, shape_of);
+    simulation.setup.settle_ms += milliseconds_since(start);
+    if (scene.initial.perturbation_amplitude != 0.0) {
+        if (scene.initial.perturbation_shape == PerturbationShape::interface)
+            detail::apply_interface_perturbation(scene, *plan.stack, state.fluid, state.positions);
+        else
+            detail::apply_perturbation(scene, state.positions);
+    }
+    set_velocities(scene, plan, state);
     return simulation;
 }
 

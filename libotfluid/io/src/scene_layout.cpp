@@ -1,13 +1,16 @@
 // Initial particle positions of a scene's fluids: the relaxed layout (random points spread evenly by
-// Lloyd iterations inside each shape) and the hydrostatic layout (a resting square lattice, docs/math.md
-// eq. (H1)-(H4); derivation in docs/math.md, "Hydrostatic layout" (H1)-(H4)), and the optional perturbation.
+// Lloyd iterations inside each shape), the lattice layout (points of a square or hexagonal lattice
+// filling each shape), the file layout (a CSV file or a state dump) and the sine perturbation. The
+// hydrostatic layout is in scene_hydrostatic.cpp.
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
 #include <vector>
 
+#include "otfluid/csv.hpp"
 #include "otfluid/error.hpp"
+#include "otfluid/format.hpp"
 #include "otfluid/geometry.hpp"
 #include "otfluid/power_diagram.hpp"
 #include "scene_internal.hpp"
@@ -55,206 +58,176 @@ Vec2 random_point_in(const Shape& shape, std::mt19937_64& random) {
     }
 }
 
-struct AreaCentroid {
-    double area = 0.0;
-    double centroid_y = 0.0;
-};
-
-// The top-row cell [−h/2, h/2] × [bottom, bottom + 10 h] ∩ disk(0, radius); the strip is taller than any
-// disk the search reaches, so its lid never clips.
-AreaCentroid top_cell(double spacing, double bottom, double radius) {
-    const double half = 0.5 * spacing;
-    const double top = bottom + 10.0 * spacing;
-    const Vec2 polygon[] = {{-half, bottom}, {half, bottom}, {half, top}, {-half, top}};
-    const DiskIntersection clipped = intersect_polygon_disk(polygon, Vec2{}, radius);
-    return {clipped.moments.area, clipped.moments.centroid().y};
-}
-
-// Bisection until the bracket stops shrinking in floating point: ~60 halvings of a bracket of width h.
-template <class Below>
-double bisect(double lo, double hi, Below below) {
-    for (int i = 0; i < 200; ++i) {
-        const double mid = 0.5 * (lo + hi);
-        if (mid <= lo || mid >= hi) break;
-        (below(mid) ? lo : hi) = mid;
-    }
-    return 0.5 * (lo + hi);
-}
-
-// The radius for which the top cell with this bottom holds h²: the area grows with the radius.
-double radius_for_area(double spacing, double bottom) {
-    const double target = spacing * spacing;
-    const double lo = std::max(bottom, 0.0);
-    double hi = lo + spacing;
-    for (int i = 0; top_cell(spacing, bottom, hi).area < target; ++i) {
-        if (i == 60) throw Error("hydrostatic layout: no top-row radius holds the cell area");
-        hi = lo + 2.0 * (hi - lo);
-    }
-    return bisect(lo, hi, [&](double r) { return top_cell(spacing, bottom, r).area < target; });
-}
-
 std::string number(double v) { return format_number(v); }
 
-// The particle count closest to n that makes a lattice of square cells filling a W × H layer, at rest for
-// the sag s: c columns and r rows with c = r W / H a whole number (to 1e-9), so that round(sqrt(c r W / H))
-// = c, and a spacing h = W / c with s < h/2 and, for two rows or more, s ≥ h/12 (eq. (H4)). 0 if none
-// with at most 10⁴ rows.
-long nearest_lattice_count(long n, double width, double height, double sag) {
+constexpr double hexagon_height = 0.86602540378443864676;  // √3/2: a hexagonal lattice's rows per column width
+
+// A rectangle's lattice: c columns of n / c rows, c = round(sqrt(n W / H · aspect)) with aspect 1 (square)
+// or √3/2 (hexagonal rows, staggered by half a column). Empty when n is not whole rows, or the rows are
+// too far from that aspect.
+std::vector<Vec2> rectangle_lattice(const Box& r, long n, LatticeKind kind) {
+    const double aspect = kind == LatticeKind::square ? 1.0 : hexagon_height;
+    const long columns = std::max(1L, std::lround(std::sqrt(static_cast<double>(n) * aspect * r.width() / r.height())));
+    if (n % columns != 0) return {};
+    const long rows = n / columns;
+    const double a = r.width() / static_cast<double>(columns);
+    const double d = r.height() / static_cast<double>(rows);
+    const double shape = d / (a * aspect);
+    if (shape < 0.8 || shape > 1.25) return {};
+    std::vector<Vec2> points;
+    for (long k = 0; k < rows; ++k) {
+        const double stagger = kind == LatticeKind::square ? 0.0 : (k % 2 == 0 ? -0.25 : 0.25) * a;
+        for (long j = 0; j < columns; ++j) points.push_back({r.min.x + (j + 0.5) * a + stagger, r.min.y + (k + 0.5) * d});
+    }
+    return points;
+}
+
+// A disk's lattice: the n lattice points nearest to the centre (one of them on it), scaled so that the
+// disk's boundary passes midway between the n-th and the next distance. Empty when those two distances are
+// equal (a shell of points would be cut).
+struct DiskLattice {
+    std::vector<Vec2> points;
+    std::vector<double> distances;  // sorted, of the lattice points in units of the spacing
+};
+DiskLattice disk_lattice_points(long n, LatticeKind kind) {
+    const Vec2 u{1.0, 0.0};
+    const Vec2 v = kind == LatticeKind::square ? Vec2{0.0, 1.0} : Vec2{0.5, hexagon_height};
+    const long range = static_cast<long>(std::sqrt(static_cast<double>(n))) + 3;
+    std::vector<Vec2> all;
+    for (long i = -2 * range; i <= 2 * range; ++i)
+        for (long j = -2 * range; j <= 2 * range; ++j) {
+            const Vec2 p = static_cast<double>(i) * u + static_cast<double>(j) * v;
+            if (norm(p) <= 1.2 * range) all.push_back(p);
+        }
+    // By distance, ties by angle: the same order on every platform.
+    std::sort(all.begin(), all.end(), [](Vec2 a, Vec2 b) {
+        const double da = squared_norm(a), db = squared_norm(b);
+        if (std::abs(da - db) > 1e-9) return da < db;
+        return std::atan2(a.y, a.x) < std::atan2(b.y, b.x);
+    });
+    DiskLattice lattice;
+    lattice.points = std::move(all);
+    for (const Vec2 p : lattice.points) lattice.distances.push_back(norm(p));
+    return lattice;
+}
+
+// The counts whose shells close nearest to n, below and above: "try 61 or 69".
+std::string disk_counts_near(const DiskLattice& lattice, long n) {
+    long below = 0, above = 0;
+    for (std::size_t k = 1; k < lattice.distances.size(); ++k)
+        if (lattice.distances[k] - lattice.distances[k - 1] > 1e-9) {
+            const long count = static_cast<long>(k);
+            if (count <= n) below = count;
+            if (count > n && above == 0) above = count;
+        }
+    std::string text;
+    if (below > 0) text += std::to_string(below);
+    if (above > 0) text += (text.empty() ? "" : " or ") + std::to_string(above);
+    return text;
+}
+
+// The rectangle counts nearest to n whose lattice fills it.
+long rectangle_count_near(const Box& r, long n, LatticeKind kind) {
     long best = 0;
-    for (long rows = 1; rows <= 10000; ++rows) {
-        const long columns = std::lround(static_cast<double>(rows) * width / height);
-        if (columns < 1) continue;
-        const double spacing = width / static_cast<double>(columns);
-        if (std::abs(static_cast<double>(rows) * spacing - height) > 1e-9 * height) continue;
-        if (!(sag < 0.5 * spacing) || (rows > 1 && sag < spacing / 12.0)) continue;
-        const long count = columns * rows;
-        if (best == 0 || std::abs(count - n) < std::abs(best - n)) best = count;
-        if (count > n) break;
+    for (long c = 1; c <= 10000; ++c) {
+        const double aspect = kind == LatticeKind::square ? 1.0 : hexagon_height;
+        const long rows = std::max(1L, std::lround(static_cast<double>(c) * r.height() / (r.width() * aspect)));
+        if (rectangle_lattice(r, c * rows, kind).empty()) continue;
+        if (best == 0 || std::abs(c * rows - n) < std::abs(best - n)) best = c * rows;
+        if (c * rows > 2 * n) break;
     }
     return best;
 }
 
 }  // namespace
 
-TopRowCell solve_top_row(double spacing, double sag) {
-    if (!(spacing > 0.0) || !(sag > 0.0)) throw Error("hydrostatic layout: spacing and sag must be positive");
-    // The centroid height rises with the bottom: from 0 while the bottom lies below the disk (a bottom of
-    // −h does, the disk's radius being about 0.58 h), without bound as the cell becomes a thin cap.
-    const auto centroid_at = [&](double bottom) {
-        return top_cell(spacing, bottom, radius_for_area(spacing, bottom)).centroid_y;
-    };
-    const double lo = -spacing;
-    double hi = spacing;
-    for (int i = 0; centroid_at(hi) < sag; ++i) {
-        if (i == 60) throw Error("hydrostatic layout: no top-row cell has its centroid " + number(sag) + " up");
-        hi = lo + 2.0 * (hi - lo);
-    }
-    TopRowCell cell;
-    cell.bottom = bisect(lo, hi, [&](double bottom) { return centroid_at(bottom) < sag; });
-    cell.radius = radius_for_area(spacing, cell.bottom);
-    return cell;
-}
-
-HydrostaticLattice hydrostatic_lattice(const SceneDef& scene, const FluidDef& fluid, std::string_view fluid_key,
-                                       const KeyLocator& where) {
-    const std::string key(fluid_key);
-    const auto fail = [&](const std::string& at, const std::string& message) -> void {
-        throw Error(where(at) + ": " + at + ": " + message);
-    };
-    const Box& box = scene.box;
-    if (scene.fluids.size() != 1) fail(key + ".layout", "a hydrostatic layer must be the scene's only fluid");
-    if (fluid.region.size() != 1 || fluid.region[0].kind != Shape::Kind::rectangle)
-        fail(key + ".region", "a hydrostatic layer's region is one rectangle");
-    const Box& layer = fluid.region[0].rectangle;
-    const double t = 1e-12 * std::max(box.width(), box.height());
-    if (std::abs(layer.min.x - box.min.x) > t || std::abs(layer.max.x - box.max.x) > t ||
-        std::abs(layer.min.y - box.min.y) > t)
-        fail(key + ".region.0", "a hydrostatic layer spans the box's width and rests on its floor: use min = [" +
-                                    number(box.min.x) + ", " + number(box.min.y) + "], max = [" +
-                                    number(box.max.x) + ", height]");
-    if (scene.simulation.gravity.x != 0.0 || !(scene.simulation.gravity.y < 0.0))
-        fail("simulation.gravity", "a hydrostatic layer needs gravity pointing straight down");
-
-    HydrostaticLattice lattice;
-    const long n = fluid.particles;
-    const double width = box.width();
-    const double height = layer.height();
-    lattice.columns = std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(n) * width / height))));
-    const long columns = lattice.columns;
-    const bool whole_rows = n % columns == 0;
-    lattice.rows = static_cast<int>(n / columns);
-    lattice.spacing = width / static_cast<double>(columns);
-    const double h = lattice.spacing;
-    const double s = scene.simulation.epsilon * scene.simulation.epsilon * fluid.density * norm(scene.simulation.gravity);
-    if (!whole_rows || std::abs(lattice.rows * h - height) > 1e-9 * height) {
-        const long suggestion = nearest_lattice_count(n, width, height, s);
-        const std::string why = !whole_rows ? std::to_string(n) + " particles are not whole rows of " +
-                                                  std::to_string(columns) + " columns (round(sqrt(n W / H)))"
-                                            : std::to_string(lattice.rows) + " rows of " + std::to_string(columns) +
-                                                  " square cells of side " + number(h) + " are " +
-                                                  number(lattice.rows * h) + " high, not the layer's " + number(height);
-        fail(key + ".particles", why + " for a " + number(width) + " × " + number(height) + " layer: " +
-                                     (suggestion > 0 ? "try " + std::to_string(suggestion) +
-                                                           " particles (the nearest count whose lattice fills it and "
-                                                           "rests at this ε)"
-                                                     : "no lattice of square cells at this ε fills it: change its "
-                                                       "height or ε"));
-    }
-
-    lattice.sag = s;
-    // Bounds on the softness S = s / h, as bounds on ε (docs/math.md, "Hydrostatic layout" (H1)-(H4)): the
-    // bottom row's sites lie above the floor only if s < h/2, and the top row's disks cover the bottom
-    // corners of their cells (so the row below stays square) only if s ≥ h/12.
-    const double rho_g = fluid.density * norm(scene.simulation.gravity);
-    const std::string softness_text = "the sag s = ε²ρ|g| = " + number(s) + " is " + number(s / h) +
-                                      " cells (h = " + number(h) + ")";
-    if (!(s < 0.5 * h))
-        fail(key + ".layout", "too soft for a resting lattice: " + softness_text +
-                                  "; it must stay below h/2: make ε smaller than " +
-                                  number(std::sqrt(0.5 * h / rho_g)));
-    if (lattice.rows > 1 && s < h / 12.0)
-        fail(key + ".layout", "too stiff for a square lattice under a free surface: " + softness_text +
-                                  "; below h/12 the top row's disks would cut the row below: make ε at least " +
-                                  number(std::sqrt(h / 12.0 / rho_g)) + " or use a single row");
-    lattice.top = solve_top_row(h, s);
-    const double r = lattice.top.radius;
-    const double top_base = box.min.y + (lattice.rows - 1) * h;  // where the rows below end
-    lattice.top_y = top_base - lattice.top.bottom;
-    if (lattice.top_y + r > box.max.y + t)
-        fail(key + ".region.0", "the layer's free surface (top-row disks up to y = " + number(lattice.top_y + r) +
-                                    ") reaches the box's lid: make the box taller");
-    if (!(lattice.top_y > box.min.y)) fail(key + ".layout", "too soft for a one-row layer: " + softness_text);
-
-    // Weights, air weight 0: the top row's disk radius is sqrt(w_T); the row below sits δ lower and
-    // w_{T−1} − w_T = 2 δ (h/2 + s − δ/2) puts their bisector at its cell's top; each row further down
-    // adds 2 s h (eq. (H2)).
-    lattice.row_weights.assign(lattice.rows, 0.0);
-    lattice.row_weights.back() = r * r;
-    if (lattice.rows > 1) {
-        const double below_y = box.min.y + 0.5 * h - s + (lattice.rows - 2) * h;
-        const double delta = lattice.top_y - below_y;
-        lattice.row_weights[lattice.rows - 2] = r * r + delta * (h + 2.0 * s - delta);
-        for (int k = lattice.rows - 3; k >= 0; --k) lattice.row_weights[k] = lattice.row_weights[k + 1] + 2.0 * s * h;
-    }
-    return lattice;
-}
-
-std::vector<Vec2> hydrostatic_layout(const SceneDef& scene, const HydrostaticLattice& lattice) {
-    const std::string where = "scene " + scene.name;
-    const double h = lattice.spacing;
-    const double s = lattice.sag;
+std::vector<Vec2> lattice_layout(const FluidDef& fluid, std::string_view fluid_key, const KeyLocator& where) {
+    const std::vector<int> counts = particles_per_shape(fluid);
     std::vector<Vec2> positions;
-    std::vector<double> weights;
-    positions.reserve(static_cast<std::size_t>(lattice.rows) * lattice.columns);
-    for (int k = 0; k < lattice.rows; ++k) {
-        const bool top = k == lattice.rows - 1;
-        const double y = top ? lattice.top_y : scene.box.min.y + 0.5 * h - s + k * h;
-        for (int j = 0; j < lattice.columns; ++j) {
-            positions.push_back({scene.box.min.x + (j + 0.5) * h, y});
-            weights.push_back(lattice.row_weights[k]);
+    for (std::size_t s = 0; s < fluid.region.size(); ++s) {
+        const Shape& shape = fluid.region[s];
+        const long n = counts[s];
+        const std::string key = std::string(fluid_key) + ".particles";
+        const std::string what = std::string(to_string(fluid.lattice)) + " lattice";
+        const std::string in = fluid.region.size() > 1 ? " (" + std::to_string(n) + " of them in shape " +
+                                                               std::to_string(s) + ", by area)"
+                                                       : "";
+        if (shape.kind == Shape::Kind::rectangle) {
+            const std::vector<Vec2> points = rectangle_lattice(shape.rectangle, n, fluid.lattice);
+            if (points.empty())
+                throw Error(where(key) + ": " + key + " = " + std::to_string(fluid.particles) + ": " +
+                            std::to_string(n) + " particles" + in + " make no " + what + " filling the " +
+                            number(shape.rectangle.width()) + " × " + number(shape.rectangle.height()) +
+                            " rectangle (whole rows of round(sqrt(n W / H" +
+                            (fluid.lattice == LatticeKind::square ? "" : " · √3/2") + ")) columns): try " +
+                            std::to_string(rectangle_count_near(shape.rectangle, n, fluid.lattice)));
+            positions.insert(positions.end(), points.begin(), points.end());
+            continue;
         }
-    }
-
-    // The derivation checked on the real diagram: every cell an h² cell with its centroid s above its site.
-    DiagramDef def;
-    def.box = scene.box;
-    def.air_weight = 0.0;
-    def.backend = scene.solver.backend;
-    def.keep_boundaries = false;
-    const PowerDiagram diagram = compute_power_diagram(positions, weights, def);
-    for (std::size_t i = 0; i < positions.size(); ++i) {
-        const Cell& cell = diagram.cells[i];
-        const Vec2 offset = cell.centroid - positions[i];
-        if (std::abs(cell.area - h * h) > 1e-8 * h * h || norm(offset - Vec2{0.0, s}) > 1e-8 * h) {
-            const long row = static_cast<long>(i) / lattice.columns;
-            throw Error(where + ": hydrostatic layout: cell " + std::to_string(i) + " (row " + std::to_string(row) +
-                        " of " + std::to_string(lattice.rows) + ") has area " + number(cell.area) +
-                        " and centroid offset [" + number(offset.x) + ", " + number(offset.y) + "], not " +
-                        number(h * h) + " and [0.0, " + number(s) +
-                        "]: the top row's disks cut the rows below (the layer is too soft)");
-        }
+        const DiskLattice lattice = disk_lattice_points(n, fluid.lattice);
+        const std::size_t m = static_cast<std::size_t>(n);
+        if (lattice.distances.size() <= m || lattice.distances[m] - lattice.distances[m - 1] <= 1e-9)
+            throw Error(where(key) + ": " + key + " = " + std::to_string(fluid.particles) + ": " +
+                        std::to_string(n) + " particles" + in + " cut a shell of the " + what +
+                        " in a disk (a disk holds the points of whole shells around its centre): try " +
+                        disk_counts_near(lattice, n));
+        const double spacing = shape.radius / (0.5 * (lattice.distances[m - 1] + lattice.distances[m]));
+        for (std::size_t k = 0; k < m; ++k) positions.push_back(shape.centre + spacing * lattice.points[k]);
     }
     return positions;
+}
+
+FileParticles file_layout(const SceneDef& scene, std::size_t fluid_index, std::string_view fluid_key,
+                          const KeyLocator& where) {
+    const FluidDef& fluid = scene.fluids[fluid_index];
+    const std::string key = std::string(fluid_key) + ".file";
+    const auto fail = [&](const std::string& message) -> void {
+        throw Error(where(key) + ": " + key + " = " + quoted_string(fluid.file) + ": " + message);
+    };
+    if (fluid.file.empty()) fail("layout = \"file\" needs the file to read the particles from");
+    CsvTable table;
+    try {
+        table = read_csv(fluid.file);
+    } catch (const Error& e) {
+        fail(e.what());
+    }
+    for (const char* column : {"x", "y"})
+        if (table.column_index(column) < 0)
+            fail("no column \"" + std::string(column) + "\" (a particle file has columns x, y and optionally vx, vy and "
+                 "fluid; a state dump has them all)");
+    const bool has_velocity = table.column_index("vx") >= 0;
+    if (has_velocity != (table.column_index("vy") >= 0)) fail("a file gives both vx and vy, or neither");
+    const int fluid_column = table.column_index("fluid");
+    const auto at = [&](const char* column) { return static_cast<std::size_t>(table.column_index(column)); };
+    FileParticles particles;
+    for (std::size_t r = 0; r < table.rows.size(); ++r) {
+        const std::vector<double>& row = table.rows[r];
+        if (fluid_column >= 0 && row[static_cast<std::size_t>(fluid_column)] != static_cast<double>(fluid_index)) continue;
+        const Vec2 p{row[at("x")], row[at("y")]};
+        if (!scene.box.contains(p))
+            fail(table.source.string() + ":" + std::to_string(table.line_numbers[r]) + ": the particle at " + vec_text(p) +
+                 " lies outside the box " + vec_text(scene.box.min) + "–" + vec_text(scene.box.max));
+        particles.positions.push_back(p);
+        if (has_velocity) particles.velocities.push_back({row[at("vx")], row[at("vy")]});
+    }
+    const long rows = static_cast<long>(particles.positions.size());
+    if (rows != fluid.particles)
+        fail(std::to_string(rows) + " particles" +
+             (fluid_column >= 0 ? " (its rows of fluid " + std::to_string(fluid_index) + ")" : std::string()) +
+             ", but " + std::string(fluid_key) + ".particles = " + std::to_string(fluid.particles) + ": set it to " +
+             std::to_string(rows));
+    return particles;
+}
+
+void keep_inside(const Shape& shape, Vec2& p) {
+    if (shape.contains(p)) return;
+    if (shape.kind == Shape::Kind::rectangle) {
+        const Box& r = shape.rectangle;
+        p = {std::clamp(p.x, r.min.x, r.max.x), std::clamp(p.y, r.min.y, r.max.y)};
+        return;
+    }
+    const Vec2 offset = p - shape.centre;
+    p = shape.centre + (shape.radius * (1.0 - 1e-12) / norm(offset)) * offset;
 }
 
 std::vector<Vec2> relaxed_layout(const SceneDef& scene, const FluidDef& fluid, std::mt19937_64& random) {

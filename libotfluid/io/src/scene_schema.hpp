@@ -37,6 +37,7 @@ struct IntegerRange {
     long long lo, hi;
 };
 struct NotEmpty {};
+struct Expressions {};  // a velocity's two components parse and evaluate (muparser)
 
 inline std::string limit_text(NoLimit) { return ""; }
 inline std::string limit_text(Finite) { return "finite"; }
@@ -48,6 +49,7 @@ inline std::string limit_text(IntegerRange r) {
                                                           : std::to_string(r.lo) + " … " + std::to_string(r.hi);
 }
 inline std::string limit_text(NotEmpty) { return "not empty"; }
+inline std::string limit_text(Expressions) { return "numbers or expressions in x, y"; }
 
 template <class T>
 std::string violation(const T&, NoLimit) { return {}; }
@@ -72,6 +74,7 @@ std::string violation(T v, IntegerRange r) {
     return inside ? "" : "must lie in [" + std::to_string(r.lo) + ", " + std::to_string(r.hi) + "]";
 }
 inline std::string violation(const std::string& v, NotEmpty) { return v.empty() ? "must not be empty" : ""; }
+inline std::string violation(const VelocityDef& v, Expressions) { return velocity_error(v); }
 
 // ---- Values as TOML text (the writer, messages, the key list's defaults and types).
 
@@ -83,6 +86,17 @@ inline std::string toml_value(const std::string& v) { return quoted_string(v); }
 inline std::string toml_value(Vec2 v) { return vec_text(v); }
 template <NamedEnum E>
 std::string toml_value(E v) { return quoted_string(to_string(v)); }
+// A component that reads back as the same number is written as one, any other as a string.
+std::string velocity_component_text(const std::string& component);
+inline std::string toml_value(const VelocityDef& v) {
+    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "[" + std::string temporaries.
+    std::string text = "[";
+    text += velocity_component_text(v.x);
+    text += ", ";
+    text += velocity_component_text(v.y);
+    text += "]";
+    return text;
+}
 
 inline std::string toml_type(double) { return "float"; }
 template <std::integral T>
@@ -90,6 +104,7 @@ std::string toml_type(T) { return "integer"; }
 inline std::string toml_type(bool) { return "boolean"; }
 inline std::string toml_type(const std::string&) { return "string"; }
 inline std::string toml_type(Vec2) { return "[x, y]"; }
+inline std::string toml_type(const VelocityDef&) { return "[x, y]"; }
 template <NamedEnum E>
 std::string toml_type(E) { return "string"; }
 
@@ -139,6 +154,7 @@ void visit_fields(Def& d, Visitor&& v) {
     v("relax_iterations", d.relax_iterations, AtLeast{0});
     v("perturbation_amplitude", d.perturbation_amplitude, Finite{});
     v("perturbation_wavenumber", d.perturbation_wavenumber, AtLeast{0});
+    v("perturbation_shape", d.perturbation_shape, NoLimit{});
 }
 
 template <class Def, class Visitor>
@@ -161,6 +177,9 @@ void visit_fields(Def& d, Visitor&& v) {
     v("density", d.density, Positive{});
     v("particles", d.particles, AtLeast{1});
     v("layout", d.layout, NoLimit{});
+    v("lattice", d.lattice, NoLimit{});
+    v("velocity", d.velocity, Expressions{});
+    v("file", d.file, NoLimit{});
 }
 
 // A shape's keys besides `shape` (its kind), which depend on the kind.

@@ -3,7 +3,9 @@
 // round-trip form), and the built-in presets compiled in from scenes/*.toml. Both directions walk the
 // schema of scene_schema.hpp; the keys are listed in docs/scenes.md.
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <concepts>
 #include <limits>
 #include <map>
@@ -72,7 +74,8 @@ Override split_override(const std::string& text) {
 
 bool is_bare_word(std::string_view value) {
     return !value.empty() && std::all_of(value.begin(), value.end(), [](char c) {
-        return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+        return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' ||
+               c == '.' || c == '/';
     });
 }
 
@@ -110,7 +113,8 @@ void apply_override(toml::table& root, const Override& o) {
     try {
         parsed = toml::parse("v = " + o.value, "--set " + o.text);
     } catch (const toml::parse_error& e) {
-        // A bare word is taken as a string, so `solver.method=lbfgs` needs no shell-quoted quotes.
+        // A bare word is taken as a string, so `solver.method=lbfgs` and `fluid.0.file=in/start.csv` need no
+        // shell-quoted quotes.
         if (!is_bare_word(o.value))
             throw Error("--set " + o.text + ": " + o.value + " is not a TOML value: " + std::string(e.description()));
         parsed.insert_or_assign("v", o.value);
@@ -151,8 +155,8 @@ void apply_override(toml::table& root, const Override& o) {
 // Reads the parsed tables into a SceneDef, remembering where each key was for the checks that follow.
 class Reader {
 public:
-    Reader(std::string source, const std::vector<Override>& overrides)
-        : source_(std::move(source)), overrides_(overrides) {}
+    Reader(std::string source, const std::vector<Override>& overrides, std::filesystem::path folder)
+        : source_(std::move(source)), overrides_(overrides), folder_(std::move(folder)) {}
 
     SceneDef read(const toml::table& root) {
         SceneDef scene;
@@ -299,6 +303,29 @@ private:
     void read_value(const toml::table& t, std::string_view prefix, std::string_view key, Vec2& out) {
         if (const toml::node* node = lookup(t, prefix, key)) out = vec(dotted(prefix, key), *node);
     }
+    // Two components, each a number (kept as its shortest text) or an expression string.
+    void read_value(const toml::table& t, std::string_view prefix, std::string_view key, VelocityDef& out) {
+        const toml::node* node = lookup(t, prefix, key);
+        if (node == nullptr) return;
+        const std::string full = dotted(prefix, key);
+        const toml::array* a = node->as_array();
+        if (a == nullptr || a->size() != 2)
+            fail(full, *node, "expected [x, y], each a number or an expression string (\"-100 * x\")");
+        std::string* components[] = {&out.x, &out.y};
+        for (std::size_t c = 0; c < 2; ++c) {
+            const toml::node& item = *a->get(c);
+            if (item.is_string()) {
+                *components[c] = item.as_string()->get();
+            } else if (item.is_number()) {
+                const double value = number(full, item);
+                if (!std::isfinite(value)) fail(full, *node, "must be finite");
+                *components[c] = detail::format_number(value);
+            } else {
+                fail(full, *node, "expected [x, y], each a number or an expression string, got " +
+                                      std::string(type_name(item)));
+            }
+        }
+    }
     // A name from an enum's fixed list (otfluid/names.hpp), which the error names when it is not one.
     template <NamedEnum Enum>
     void read_value(const toml::table& t, std::string_view prefix, std::string_view key, Enum& out) {
@@ -327,6 +354,13 @@ private:
         allowed.emplace_back("region");
         keys(*t, key, allowed);
         detail::visit_fields(fluid, [&](std::string_view name, auto& field, const auto&) { read_value(*t, key, name, field); });
+        // A relative path is relative to the scene file's folder (to the working directory when it came
+        // from an override); kept absolute, so the resolved scene.toml reads the same file from anywhere.
+        if (!fluid.file.empty() && std::filesystem::path(fluid.file).is_relative()) {
+            const std::filesystem::path base =
+                override_of(dotted(key, "file")) != nullptr ? std::filesystem::current_path() : folder_;
+            fluid.file = (base / fluid.file).lexically_normal().string();
+        }
         const toml::node& region = required(*t, key, "region");
         const toml::array* shapes = region.as_array();
         if (shapes == nullptr) fail(dotted(key, "region"), region, "expected an array of shapes");
@@ -359,12 +393,16 @@ private:
 
     std::string source_;
     const std::vector<Override>& overrides_;
+    std::filesystem::path folder_;
     std::map<std::string, std::string, std::less<>> locations_;
 };
 
 }  // namespace
 
-SceneDef parse_scene(std::string_view toml_text, std::string_view source_name, std::span<const std::string> overrides) {
+namespace {
+
+SceneDef parse_scene_in(std::string_view toml_text, std::string_view source_name, std::span<const std::string> overrides,
+                        const std::filesystem::path& folder) {
     const std::string source(source_name);
     toml::table root;
     try {
@@ -378,14 +416,21 @@ SceneDef parse_scene(std::string_view toml_text, std::string_view source_name, s
         parsed_overrides.push_back(split_override(text));
         apply_override(root, parsed_overrides.back());
     }
-    Reader reader(source, parsed_overrides);
+    Reader reader(source, parsed_overrides, folder);
     const SceneDef scene = reader.read(root);
     detail::validate_scene(scene, [&](std::string_view key) { return reader.locate(key); });
     return scene;
 }
 
+}  // namespace
+
+SceneDef parse_scene(std::string_view toml_text, std::string_view source_name, std::span<const std::string> overrides) {
+    return parse_scene_in(toml_text, source_name, overrides, std::filesystem::current_path());
+}
+
 SceneDef load_scene(const std::filesystem::path& file, std::span<const std::string> overrides) {
-    return parse_scene(read_text_file(file, "scene file", max_scene_file_bytes), file.string(), overrides);
+    return parse_scene_in(read_text_file(file, "scene file", max_scene_file_bytes), file.string(), overrides,
+                          std::filesystem::absolute(file).parent_path());
 }
 
 std::vector<std::string> preset_names() {

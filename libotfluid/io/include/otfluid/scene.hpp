@@ -37,11 +37,36 @@ constexpr std::string_view kind_of(Shape::Kind) { return "shape"; }
 
 enum class Layout {
     relaxed,      // random points spread evenly by a few centroid iterations inside the region
-    hydrostatic,  // a layer on the floor at its discrete hydrostatic equilibrium (docs/math.md, eq. (H1)-(H4))
+    hydrostatic,  // layers stacked on the floor at their discrete hydrostatic equilibrium (docs/math.md, (H1)-(H9))
+    lattice,      // the points of a square or hexagonal lattice filling each shape
+    file,         // positions (and velocities) read from a CSV file or a state dump
 };
-inline constexpr std::array<EnumName<Layout>, 2> layout_names{{{Layout::relaxed, "relaxed"}, {Layout::hydrostatic, "hydrostatic"}}};
+inline constexpr std::array<EnumName<Layout>, 4> layout_names{{{Layout::relaxed, "relaxed"},
+                                                               {Layout::hydrostatic, "hydrostatic"},
+                                                               {Layout::lattice, "lattice"},
+                                                               {Layout::file, "file"}}};
 constexpr std::span<const EnumName<Layout>> names_of(Layout) { return layout_names; }
 constexpr std::string_view kind_of(Layout) { return "layout"; }
+
+// A fluid's initial velocity: its x and y components, each an expression in the particle's position x, y
+// (muparser syntax, docs/scenes.md, "Initial velocity"); a number is an expression too. In a file a
+// component is a number or a string: velocity = [0.0, -1.0] or velocity = ["-100 * x", "100 * y"].
+struct VelocityDef {
+    std::string x = "0.0";
+    std::string y = "0.0";
+
+    friend bool operator==(const VelocityDef&, const VelocityDef&) = default;
+};
+
+// The lattice of the hydrostatic and lattice layouts (docs/scenes.md, "Layouts").
+enum class LatticeKind {
+    hexagonal,  // staggered rows, settled to the discrete equilibrium: a stable rest state
+    square,     // the closed form of docs/math.md (H1)-(H7): exact, but a saddle (noise grows e-fold in ~7 steps)
+};
+inline constexpr std::array<EnumName<LatticeKind>, 2> lattice_kind_names{
+    {{LatticeKind::hexagonal, "hexagonal"}, {LatticeKind::square, "square"}}};
+constexpr std::span<const EnumName<LatticeKind>> names_of(LatticeKind) { return lattice_kind_names; }
+constexpr std::string_view kind_of(LatticeKind) { return "lattice"; }
 
 // [[fluid]]
 struct FluidDef {
@@ -49,6 +74,9 @@ struct FluidDef {
     double density = 1.0;
     int particles = 1000;
     Layout layout = Layout::relaxed;
+    LatticeKind lattice = LatticeKind::hexagonal;
+    VelocityDef velocity;
+    std::string file;            // layout "file": a CSV with columns x, y (optional vx, vy, fluid)
     std::vector<Shape> region;   // a union of non-overlapping shapes
 
     double area() const;         // Σ shape areas
@@ -68,11 +96,22 @@ struct SimulationDef {
     friend bool operator==(const SimulationDef&, const SimulationDef&) = default;
 };
 
+// The displacement of [initial]'s perturbation (docs/scenes.md, "Perturbation").
+enum class PerturbationShape {
+    sine,       // y += a cos(2π k (x − x0) / W) sin(π (y − y0) / H), every particle
+    interface,  // the solenoidal Rayleigh–Taylor eigenmode of the hydrostatic stack's interface (docs/math.md, (H8))
+};
+inline constexpr std::array<EnumName<PerturbationShape>, 2> perturbation_shape_names{
+    {{PerturbationShape::sine, "sine"}, {PerturbationShape::interface, "interface"}}};
+constexpr std::span<const EnumName<PerturbationShape>> names_of(PerturbationShape) { return perturbation_shape_names; }
+constexpr std::string_view kind_of(PerturbationShape) { return "perturbation shape"; }
+
 // [initial]
 struct InitialDef {
     int relax_iterations = 10;          // relaxed layout: centroid iterations, then as many settling solves
-    double perturbation_amplitude = 0;  // vertical displacement a cos(2π k x / W) sin(π (y − y0) / H)
-    int perturbation_wavenumber = 1;
+    double perturbation_amplitude = 0;  // a: 0 for none
+    int perturbation_wavenumber = 1;    // k
+    PerturbationShape perturbation_shape = PerturbationShape::sine;
 
     friend bool operator==(const InitialDef&, const InitialDef&) = default;
 };
