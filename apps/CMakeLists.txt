@@ -1,2 +1,3 @@
 add_subdirectory(otfluid-run)
+add_subdirectory(otfluid-validate)
 add_subdirectory(examples)

@@ -463,6 +463,7 @@ Simulation make_simulation(const SceneDef& scene) {
     // The stack's weights are the warm start when they are the weights of the whole scene: every fluid
     // hydrostatic and the stack resting in the scene's own box (no gate).
     const bool stack_weights = plan.stack && plan.stack->box == scene.box &&
+                               plan.stack->weights.size() == plan.stack->positions.size() &&
                                std::all_of(scene.fluids.begin(), scene.fluids.end(),
                                            [](const FluidDef& f) { return f.layout == Layout::hydrostatic; });
     stepper.densities.clear();
@@ -523,6 +524,31 @@ double softness(const SceneDef& scene, std::size_t fluid_index) {
     const FluidDef& fluid = scene.fluids[fluid_index];
     const double cell_size = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
     return scene.simulation.epsilon * scene.simulation.epsilon * fluid.density * norm(scene.simulation.gravity) / cell_size;
+}
+
+std::string stability_warning(const SceneDef& scene) {
+    // The region measured by `otfluid-validate stability` (docs/validation.md, "Where the methods fail"):
+    // drop and dam-break at 300 particles over ω dt in [0.1, 2.2] and S in [0.02, 2], Newton and L-BFGS,
+    // CGAL and the clipper. Every run with ω dt ≤ stable_omega_dt and S in [lowest, highest] was stable
+    // (or only showed interior air).
+    constexpr double stable_omega_dt = 1.5;
+    constexpr double lowest_softness = 0.02;
+    constexpr double highest_softness = 2.0;
+    for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
+        const FluidDef& fluid = scene.fluids[f];
+        const double omega_dt = scene.simulation.dt / (scene.simulation.epsilon * std::sqrt(fluid.density));
+        const double s = norm(scene.simulation.gravity) > 0.0 ? softness(scene, f) : 0.0;
+        const std::string where = "fluid." + std::to_string(f) + " (\"" + fluid.name + "\"): ω dt = " +
+                                  rounded_text(omega_dt, 3) + ", S = " + rounded_text(s, 3);
+        if (omega_dt > stable_omega_dt)
+            return where + ": above ω dt = " + rounded_text(stable_omega_dt, 3) +
+                   " the stability maps of docs/validation.md found energy growth or particles leaving the box; "
+                   "make dt smaller or ε larger";
+        if (s > 0.0 && (s < lowest_softness || s > highest_softness))
+            return where + ": outside the softness S = ε²ρ|g|/h in [" + rounded_text(lowest_softness, 3) + ", " +
+                   rounded_text(highest_softness, 3) + "] where the stability maps of docs/validation.md were measured";
+    }
+    return {};
 }
 
 }  // namespace otfluid

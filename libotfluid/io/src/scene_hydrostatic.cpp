@@ -304,6 +304,7 @@ std::vector<Vec2> hydrostatic_layout(const HydrostaticStack& stack, std::size_t 
 }
 
 std::vector<double> hydrostatic_weights(const HydrostaticStack& stack, std::size_t fluid) {
+    if (stack.weights.size() != stack.positions.size()) return {};  // a settling whose first solve failed
     const HydrostaticLayer* layer = stack.layer_of(fluid);
     const auto begin = stack.weights.begin() + static_cast<std::ptrdiff_t>(layer->first);
     return {begin, begin + static_cast<std::ptrdiff_t>(layer->rows) * stack.columns};
@@ -431,8 +432,10 @@ StackSettling settle_to_rest(std::vector<Vec2>& positions, std::vector<double>& 
     // its cell's centroid. Accelerated by Anderson mixing; restarted from the best iterate when a step makes
     // things worse or its solve fails. Centroids are as accurate as the areas, hence the tight solves.
     StackSettling settling;
+    // Newton whatever the run's method: L-BFGS stops near 1e-8 (docs/math.md (T4)), short of these solves.
     OtDef def = ot_def;
     def.keep_boundaries = false;
+    def.solver.method = OtMethod::newton;
     def.solver.tolerance = std::min(def.solver.tolerance, 1e-11);
     OtSolver solver;
     constexpr int stall_iterations = 60;

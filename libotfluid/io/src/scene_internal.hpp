@@ -75,7 +75,7 @@ struct HydrostaticStack {
 // hydrostatic fluids cannot rest as such a stack: wrong regions, particle counts that are no lattice (the
 // message suggests one), too soft or too stiff a layer (it gives the ε that works).
 HydrostaticStack hydrostatic_stack(const SceneDef& scene, const KeyLocator& where);
-// The positions and weights of one hydrostatic fluid.
+// The positions and weights of one hydrostatic fluid (no weights when they are not known).
 std::vector<Vec2> hydrostatic_layout(const HydrostaticStack& stack, std::size_t fluid);
 std::vector<double> hydrostatic_weights(const HydrostaticStack& stack, std::size_t fluid);
 // Square lattice: the derivation checked on the real diagram of the stack alone in its box (every cell of

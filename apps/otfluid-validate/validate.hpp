@@ -1,0 +1,99 @@
+// otfluid-validate: the reference cases of docs/validation.md ("The validation suite"), each run over a
+// convergence study in N and ε and over solver settings (tolerance, method), written as CSV tables for
+// plot.py. Shared here: the tables, running a simulation step by step, measurements on cells, and fits.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "otfluid/scene.hpp"
+#include "otfluid/stepper.hpp"
+
+namespace otfluid_validate {
+
+// A CSV table built row by row and written at once (write_file_atomically).
+class Table {
+public:
+    explicit Table(std::vector<std::string> columns) : columns_(std::move(columns)) {}
+    Table& row();
+    Table& add(double value);   // shortest round-trip form
+    Table& add(long value);
+    Table& add(int value) { return add(static_cast<long>(value)); }
+    Table& add(const std::string& text);
+    Table& add(const char* text) { return add(std::string(text)); }
+    void write(const std::filesystem::path& file) const;
+
+private:
+    std::vector<std::string> columns_;
+    std::vector<std::vector<std::string>> cells_;
+};
+
+// What every case is given.
+struct CaseOptions {
+    std::filesystem::path out;   // the results folder
+    bool quick = false;          // the smallest sizes only (the ctest smoke test)
+};
+
+// How one run was solved: the settings a speed-against-accuracy chart varies.
+struct SolveSettings {
+    double tolerance = 1e-6;
+    otfluid::OtMethod method = otfluid::OtMethod::newton;
+    otfluid::DiagramBackend backend = otfluid::DiagramBackend::cgal;
+};
+void apply(const SolveSettings& settings, otfluid::SceneDef& scene);
+
+// Steps a simulation, calling `observe` on the state after the initial solve and after every step;
+// `observe` returns false to stop. Returns the wall time (set-up excluded) and how the run ended.
+struct RunResult {
+    double seconds = 0.0;
+    long steps = 0;
+    otfluid::StepStatus status = otfluid::StepStatus::ok;
+    std::string message;
+    long evaluations = 0;
+    bool ok() const { return status == otfluid::StepStatus::ok; }
+};
+RunResult run_steps(const otfluid::Simulation& simulation, long steps,
+                    const std::function<bool(const otfluid::Stepper&)>& observe, bool keep_boundaries = false);
+
+// Wall time of make_simulation, seconds.
+otfluid::Simulation timed_simulation(const otfluid::SceneDef& scene, double& seconds);
+
+// The hexagonal-lattice count nearest to `target` for a W × H rectangle (docs/scenes.md, "Hydrostatic
+// layout"): c columns of rows √3/2 of a column high.
+long hexagonal_count(double width, double height, long target);
+
+// The ε of softness S for cell size h and density ρ under |g|: S = ε²ρ|g|/h.
+double epsilon_for(double softness, double cell, double density, double gravity);
+
+// Second moments of the fluid cells about their common centroid (cells need their boundaries): the
+// inertia tensor I = Σ ∫_C (x − x̄)(x − x̄)ᵀ / Σ|C| as {I_xx, I_yy, I_xy}, and the centroid.
+struct Inertia {
+    double xx = 0.0, yy = 0.0, xy = 0.0;
+    otfluid::Vec2 centroid;
+    double area = 0.0;
+};
+// With `fluid` (per cell) and `only` ≥ 0, the cells of that fluid alone.
+Inertia fluid_inertia(const otfluid::PowerDiagram& diagram, std::span<const otfluid::Vec2> sites,
+                      std::span<const double> weights, std::span<const int> fluid = {}, int only = -1);
+
+// The largest x over the cells that touch the floor y = floor, arcs included (cells need their boundaries).
+double floor_front(const otfluid::PowerDiagram& diagram, std::span<const otfluid::Vec2> sites,
+                   std::span<const double> weights, double floor, std::span<const int> fluid = {}, int only = -1);
+
+// Least squares y ≈ a x + b: {a, b}.
+std::pair<double, double> linear_fit(const std::vector<double>& x, const std::vector<double>& y);
+
+// The cases; each writes its tables into options.out and prints one line per run.
+void case_free_fall(const CaseOptions& options);
+void case_hydrostatic(const CaseOptions& options);
+void case_taylor_green(const CaseOptions& options);
+void case_rayleigh_taylor(const CaseOptions& options);
+void case_elliptical_drop(const CaseOptions& options);
+void case_dam_break(const CaseOptions& options);
+void case_stability(const CaseOptions& options);
+void case_air_remedy(const CaseOptions& options);
+
+}  // namespace otfluid_validate
