@@ -120,6 +120,7 @@ TEST_CASE("presets: drop first, each parses and makes a simulation of the right 
         CHECK(sim.stepper.free_surface == scene.free_surface());
         CHECK(sim.stepper.solver == scene.solver);
         CHECK(sim.setup.warning.empty());
+        CHECK(stability_warning(scene).empty());
         // Stable symplectic Euler needs ω dt < 2; the presets keep it below 0.3.
         for (const FluidDef& fluid : scene.fluids)
             CHECK(scene.simulation.dt / (scene.simulation.epsilon * std::sqrt(fluid.density)) < 0.3);
@@ -330,6 +331,18 @@ TEST_CASE("load_scene reads a file; validate_scene checks scenes built in code",
     scene = preset_scene("drop");
     scene.fluids.clear();
     CHECK_THROWS_WITH(make_simulation(scene), Contains("at least one [[fluid]]"));
+}
+
+TEST_CASE("stability_warning: outside the measured stable region, a warning naming the fluid, ω dt and S", "[scene]") {
+    // dt = 0.02: ω dt = 0.02 / 0.0093 = 2.15 in drop, past the region of docs/validation.md.
+    const std::string fast = stability_warning(preset_scene("drop", std::vector<std::string>{"simulation.dt=0.02"}));
+    CHECK_THAT(fast, Contains("fluid.0 (\"water\"): ω dt = 2.15") && Contains("make dt smaller"));
+    // S = ε²ρ|g|/h = 0.1 × 100 = 10: far softer than any run of the maps.
+    const std::string soft = stability_warning(preset_scene("drop", std::vector<std::string>{"simulation.epsilon=0.093", "simulation.dt=0.001"}));
+    CHECK_THAT(soft, Contains("S = 10.1") && Contains("softness"));
+    // rayleigh-taylor's light fluid is the one with the larger ω dt: named when dt grows.
+    const std::string light = stability_warning(preset_scene("rayleigh-taylor", std::vector<std::string>{"simulation.dt=0.03"}));
+    CHECK_THAT(light, Contains("fluid.1 (\"light\")"));
 }
 
 TEST_CASE("layouts are deterministic from the seed", "[scene]") {

@@ -442,6 +442,8 @@ int run_scene(const RunOptions& options) {
                   << " (layout " << duration_text(simulation.setup.layout_ms) << ", settling "
                   << duration_text(simulation.setup.settle_ms) << ")\n";
     if (!simulation.setup.warning.empty()) std::cerr << "otfluid-run: warning: " << simulation.setup.warning << "\n";
+    if (const std::string unstable = otfluid::stability_warning(scene); !unstable.empty())
+        std::cerr << "otfluid-run: warning: " << unstable << "\n";
     SceneRun run(options, scene, started);
     run.prepare(earlier);
     return run.execute(std::move(simulation));

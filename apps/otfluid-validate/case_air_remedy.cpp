@@ -67,6 +67,14 @@ struct Outcome {
     std::string status;
 };
 
+// The run's totals into the outcome.
+void finish(Outcome& outcome, const RunResult& result, const otfluid::Simulation& simulation) {
+    outcome.seconds = result.seconds;
+    outcome.steps = result.steps;
+    outcome.particles = static_cast<long>(simulation.state.positions.size());
+    outcome.status = std::string(otfluid::to_string(result.status));
+}
+
 // The water's own interior air: with air particles there is no free surface, so the water's fraction is
 // its cells over its cells plus the air cells it encloses — measured as 1 by construction; without air
 // particles, the usual metric.
@@ -108,10 +116,7 @@ Outcome free_fall(double rho_air) {
             return true;
         },
         rho_air == 0.0);
-    outcome.seconds = result.seconds;
-    outcome.steps = result.steps;
-    outcome.particles = static_cast<long>(simulation.state.positions.size());
-    outcome.status = std::string(otfluid::to_string(result.status));
+    finish(outcome, result, simulation);
     return outcome;
 }
 
@@ -134,17 +139,12 @@ Outcome stretching_drop(double rho_air) {
                 const otfluid::OtResult& ot = stepper.solve();
                 const Inertia inertia = fluid_inertia(ot.diagram, stepper.state().positions, ot.weights,
                                                       stepper.state().fluid, 0);
-                const double mean = 0.5 * (inertia.xx + inertia.yy);
-                const double spread = std::sqrt(0.25 * std::pow(inertia.xx - inertia.yy, 2) + inertia.xy * inertia.xy);
-                outcome.error = 2.0 * std::sqrt(mean + spread) / 1.944517 - 1.0;  // b(0.0076), REFERENCES table
+                outcome.error = semi_axes(inertia).second / 1.944517 - 1.0;  // b(0.0076) of the ODE (V5)
             }
             return true;
         },
         true);
-    outcome.seconds = result.seconds;
-    outcome.steps = result.steps;
-    outcome.particles = static_cast<long>(simulation.state.positions.size());
-    outcome.status = std::string(otfluid::to_string(result.status));
+    finish(outcome, result, simulation);
     return outcome;
 }
 
@@ -182,10 +182,7 @@ Outcome dam_break(double rho_air) {
             return true;
         },
         true);
-    outcome.seconds = result.seconds;
-    outcome.steps = result.steps;
-    outcome.particles = static_cast<long>(simulation.state.positions.size());
-    outcome.status = std::string(otfluid::to_string(result.status));
+    finish(outcome, result, simulation);
     return outcome;
 }
 

@@ -102,11 +102,7 @@ void case_elliptical_drop(const CaseOptions& options) {
             [&](const otfluid::Stepper& stepper) {
                 const otfluid::State& state = stepper.state();
                 const otfluid::OtResult& ot = stepper.solve();
-                const Inertia inertia = fluid_inertia(ot.diagram, state.positions, ot.weights);
-                // Semi-axes 2 sqrt(eigenvalues) of a uniform ellipse's inertia tensor.
-                const double mean = 0.5 * (inertia.xx + inertia.yy);
-                const double spread = std::sqrt(0.25 * std::pow(inertia.xx - inertia.yy, 2) + inertia.xy * inertia.xy);
-                const double a = 2.0 * std::sqrt(mean - spread), b = 2.0 * std::sqrt(mean + spread);
+                const auto [a, b] = semi_axes(fluid_inertia(ot.diagram, state.positions, ot.weights));
                 const Axes exact = exact_axes(state.time);
                 const otfluid::InteriorAirReport air = otfluid::interior_air(ot.diagram, state.positions, ot.weights);
                 min_fraction = std::min(min_fraction, air.fluid_fraction());

@@ -1,6 +1,7 @@
 // Stability maps (docs/validation.md, "Where the methods fail"): drop and dam-break over a grid of ω dt and
 // the softness S, and over the solver (newton, lbfgs) and the diagram backend (cgal, clipper). Each run is
 // classified: stable, energy growth, left the box, solver failure, or interior air above a threshold.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 
@@ -14,6 +15,7 @@ namespace {
 
 constexpr double g = 9.81;
 constexpr double t_end = 0.45;            // the drop lands near 0.3 s; the column reaches the far wall
+constexpr long min_steps = 150;           // and at least this many steps, so a growing mode has time to show
 constexpr double growth_limit = 0.05;     // energy growth: E − E(0) above 5 % of the initial potential energy
 constexpr double fraction_limit = 0.95;   // interior air: the fluid fraction below 95 % at some step
 
@@ -24,7 +26,7 @@ otfluid::SceneDef map_scene(const std::string& preset, double omega_dt, double s
     const double h = std::sqrt(scene.fluids[0].area() / static_cast<double>(particles));
     scene.simulation.epsilon = epsilon_for(softness, h, scene.fluids[0].density, g);
     scene.simulation.dt = omega_dt * scene.simulation.epsilon * std::sqrt(scene.fluids[0].density);
-    scene.simulation.steps = std::lround(t_end / scene.simulation.dt);
+    scene.simulation.steps = std::max(min_steps, std::lround(t_end / scene.simulation.dt));
     apply(solve, scene);
     return scene;
 }
@@ -36,15 +38,18 @@ void case_stability(const CaseOptions& options) {
                                                         : std::vector<double>{0.1, 0.3, 0.6, 1.0, 1.5, 1.9, 2.2};
     const std::vector<double> softnesses = options.quick ? std::vector<double>{0.1}
                                                          : std::vector<double>{0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0};
+    // Newton on CGAL over the whole grid; the other three over a sub-grid (L-BFGS on the O(N²) clipper
+    // takes minutes a run): 3 × 3 points, the slowest pair 2 × 2.
     struct Variant {
         SolveSettings solve;
-        bool full_grid;
+        std::vector<double> omega_dts;   // empty: the whole grid
+        std::vector<double> softnesses;
     };
     const std::vector<Variant> variants{
-        {{1e-6, otfluid::OtMethod::newton, otfluid::DiagramBackend::cgal}, true},
-        {{1e-6, otfluid::OtMethod::lbfgs, otfluid::DiagramBackend::cgal}, false},
-        {{1e-6, otfluid::OtMethod::newton, otfluid::DiagramBackend::clipper}, false},
-        {{1e-6, otfluid::OtMethod::lbfgs, otfluid::DiagramBackend::clipper}, false},
+        {{1e-6, otfluid::OtMethod::newton, otfluid::DiagramBackend::cgal}, {}, {}},
+        {{1e-6, otfluid::OtMethod::lbfgs, otfluid::DiagramBackend::cgal}, {0.3, 1.0, 1.9}, {0.05, 0.2, 1.0}},
+        {{1e-6, otfluid::OtMethod::newton, otfluid::DiagramBackend::clipper}, {0.3, 1.0, 1.9}, {0.05, 0.2, 1.0}},
+        {{1e-6, otfluid::OtMethod::lbfgs, otfluid::DiagramBackend::clipper}, {0.3, 1.9}, {0.05, 1.0}},
     };
     const long particles = options.quick ? 150 : 300;
     Table table({"scene", "method", "backend", "omega_dt", "softness", "epsilon", "dt", "steps_requested", "steps",
@@ -53,10 +58,13 @@ void case_stability(const CaseOptions& options) {
         for (const Variant& variant : variants)
             for (const double omega_dt : omega_dts)
                 for (const double softness : softnesses) {
-                    const bool core = (omega_dt == 0.3 || omega_dt == 1.0 || omega_dt == 1.9) &&
-                                      (softness == 0.05 || softness == 0.2 || softness == 1.0);
-                    if (!variant.full_grid && !core && !options.quick) continue;
-                    if (!variant.full_grid && options.quick) continue;
+                    const auto listed = [](const std::vector<double>& values, double v) {
+                        return values.empty() || std::find(values.begin(), values.end(), v) != values.end();
+                    };
+                    const bool full = variant.omega_dts.empty();
+                    if (!full && (options.quick || !listed(variant.omega_dts, omega_dt) ||
+                                  !listed(variant.softnesses, softness)))
+                        continue;
                     const otfluid::SceneDef scene = map_scene(preset, omega_dt, softness, variant.solve, particles);
                     const otfluid::Simulation simulation = otfluid::make_simulation(scene);
                     double energy0 = 0.0, potential0 = 0.0, growth = 0.0, min_fraction = 1.0;

@@ -58,6 +58,15 @@ def save(fig, name):
     plt.close(fig)
 
 
+def two_panels(fig, ax, left, right, name, caption):
+    """Labels (x, y, title) and legends of a two-panel chart, saved as `name`, and its line in the report."""
+    for a, (xlabel, ylabel, title) in zip(ax, (left, right)):
+        a.set(xlabel=xlabel, ylabel=ylabel, title=title)
+        a.legend(fontsize=6)
+    save(fig, name)
+    out.append(f"\n![{caption}](img/{name})\n")
+
+
 def table(header, rows):
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
@@ -92,8 +101,6 @@ if free:
         speed.append(("free fall", f"N={r['particles']} {r['method']}/{r['backend']} tol {g(r['tolerance'])}",
                       num(r, "seconds"), max(num(r, "com_error"), 1e-16)))
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
-    for key, rows in defaultdict(list, {}).items():
-        pass
     groups = defaultdict(list)
     for r in free_series:
         groups[(r["particles"], r["tolerance"], r["method"], r["backend"])].append(r)
@@ -103,12 +110,8 @@ if free:
         ax[0].semilogy(t, [max(num(r, "com_error"), 1e-16) for r in rows if num(r, "time") > 0], label=label)
         if float(tol) == 1e-6 and method == "newton" and backend == "cgal":
             ax[1].plot([num(r, "time") for r in rows], [num(r, "fluid_fraction") for r in rows], label=f"N={n}")
-    ax[0].set(xlabel="t [s]", ylabel="max centre-of-mass error / (g t²/2)", title="free fall: against the closed form")
-    ax[0].legend(fontsize=6)
-    ax[1].set(xlabel="t [s]", ylabel="fluid fraction", title="interior air in free fall (A2)")
-    ax[1].legend(fontsize=7)
-    save(fig, "validation_free_fall.png")
-    out.append("\n![free fall](img/validation_free_fall.png)\n")
+    two_panels(fig, ax, ("t [s]", "max centre-of-mass error / (g t²/2)", "free fall: against the closed form"),
+               ("t [s]", "fluid fraction", "interior air in free fall (A2)"), "validation_free_fall.png", "free fall")
 
 # --- hydrostatic ---------------------------------------------------------------------------------------
 hydro = read("hydrostatic.csv")
@@ -151,12 +154,8 @@ if tg:
         ax[0].loglog([num(r, "particles") for r in rows], [num(r, "position_error") for r in rows], marker, label=f"E_x, {name}")
         ax[0].loglog([num(r, "particles") for r in rows], [num(r, "velocity_error") for r in rows], marker, label=f"E_v, {name}")
         ax[1].semilogx([num(r, "particles") for r in rows], [num(r, "kinetic_ratio") for r in rows], marker, label=name)
-    ax[0].set(xlabel="N", ylabel="error at t = 1", title="Taylor–Green: against the exact flow map")
-    ax[0].legend(fontsize=7)
-    ax[1].set(xlabel="N", ylabel="KE(1) / KE(0)", title="kinetic energy kept (exact: 1)")
-    ax[1].legend(fontsize=7)
-    save(fig, "validation_taylor_green.png")
-    out.append("\n![Taylor–Green](img/validation_taylor_green.png)\n")
+    two_panels(fig, ax, ("N", "error at t = 1", "Taylor–Green: against the exact flow map"),
+               ("N", "KE(1) / KE(0)", "kinetic energy kept (exact: 1)"), "validation_taylor_green.png", "Taylor–Green")
 
 # --- Rayleigh–Taylor ------------------------------------------------------------------------------------
 rt = read("rayleigh_taylor.csv")
@@ -188,17 +187,14 @@ if rt:
     t = [0.01 * k for k in range(61)]
     ax[0].semilogy(t, [math.cosh(sigma * x) for x in t], "k--", label="cosh σt, σ = 5.541")
     ax[0].axhline(0.1 / (2 * math.pi) / 0.002, color="grey", lw=0.5)
-    ax[0].set(xlabel="t [s]", ylabel="a(t) / a0", title="interface amplitude (κa = 0.1: grey)", ylim=(0.5, 40))
-    ax[0].legend(fontsize=6)
+    ax[0].set(ylim=(0.5, 40))
     for name, marker in [("S=0.4", "o-"), ("S=0.1", "s--"), ("N=7360", "^:")]:
         rows = [r for r in rt if r["series"] == name]
-        h = [1 / math.sqrt(num(r, "particles") / 2 * 2) for r in rows]
         ax[1].loglog([1 / math.sqrt(num(r, "particles")) / num(r, "softness") for r in rows],
                      [abs(num(r, "relative_error")) for r in rows], marker, label=name)
-    ax[1].set(xlabel="h / S", ylabel="|σ_fit / σ − 1|", title="growth-rate error against h/S")
-    ax[1].legend(fontsize=7)
-    save(fig, "validation_rayleigh_taylor.png")
-    out.append("\n![Rayleigh–Taylor](img/validation_rayleigh_taylor.png)\n")
+    two_panels(fig, ax, ("t [s]", "a(t) / a0", "interface amplitude (κa = 0.1: grey)"),
+               ("h / S", "|σ_fit / σ − 1|", "growth-rate error against h/S"), "validation_rayleigh_taylor.png",
+               "Rayleigh–Taylor")
 
 # --- elliptical drop ------------------------------------------------------------------------------------
 ell = read("elliptical_drop.csv")
@@ -235,12 +231,9 @@ if ell:
             ax[0].plot(t, [num(r, "b_exact") for r in rows], "k--", label="exact")
             ax[0].plot(t, [num(r, "a_exact") for r in rows], "k--")
             first = False
-    ax[0].set(xlabel="t [ms]", ylabel="semi-axes", title="stretching drop: semi-axes")
-    ax[0].legend(fontsize=6)
-    ax[1].set(xlabel="t [ms]", ylabel="fluid fraction", title="interior air in the stretching drop")
-    ax[1].legend(fontsize=7)
-    save(fig, "validation_elliptical_drop.png")
-    out.append("\n![elliptical drop](img/validation_elliptical_drop.png)\n")
+    two_panels(fig, ax, ("t [ms]", "semi-axes", "stretching drop: semi-axes"),
+               ("t [ms]", "fluid fraction", "interior air in the stretching drop"), "validation_elliptical_drop.png",
+               "elliptical drop")
 
 # --- dam break ------------------------------------------------------------------------------------------
 dam = read("dam_break.csv")

@@ -142,6 +142,12 @@ Inertia fluid_inertia(const otfluid::PowerDiagram& diagram, std::span<const Vec2
     return inertia;
 }
 
+std::pair<double, double> semi_axes(const Inertia& inertia) {
+    const double mean = 0.5 * (inertia.xx + inertia.yy);
+    const double spread = std::sqrt(0.25 * (inertia.xx - inertia.yy) * (inertia.xx - inertia.yy) + inertia.xy * inertia.xy);
+    return {2.0 * std::sqrt(mean - spread), 2.0 * std::sqrt(mean + spread)};
+}
+
 double floor_front(const otfluid::PowerDiagram& diagram, std::span<const Vec2> sites, std::span<const double> weights,
                    double floor, std::span<const int> fluid, int only) {
     double front = -1e300;

@@ -79,6 +79,9 @@ struct Inertia {
 Inertia fluid_inertia(const otfluid::PowerDiagram& diagram, std::span<const otfluid::Vec2> sites,
                       std::span<const double> weights, std::span<const int> fluid = {}, int only = -1);
 
+// The semi-axes {a, b} (a ≤ b) of the uniform ellipse with this inertia tensor: 2 sqrt(eigenvalues) (V5).
+std::pair<double, double> semi_axes(const Inertia& inertia);
+
 // The largest x over the cells that touch the floor y = floor, arcs included (cells need their boundaries).
 double floor_front(const otfluid::PowerDiagram& diagram, std::span<const otfluid::Vec2> sites,
                    std::span<const double> weights, double floor, std::span<const int> fluid = {}, int only = -1);

@@ -81,15 +81,17 @@ std::string velocity_component_text(const std::string& component) {
     return quoted_string(component);
 }
 
-std::string vec_text(Vec2 v) {
+std::string pair_text(const std::string& a, const std::string& b) {
     // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "[" + std::string temporaries.
     std::string text = "[";
-    text += format_number(v.x);
+    text += a;
     text += ", ";
-    text += format_number(v.y);
+    text += b;
     text += "]";
     return text;
 }
+
+std::string vec_text(Vec2 v) { return pair_text(format_number(v.x), format_number(v.y)); }
 
 namespace {
 

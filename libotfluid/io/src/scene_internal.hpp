@@ -29,6 +29,8 @@ std::string dotted(std::string_view prefix, std::string_view key);
 std::string format_number(double value);
 // "[0.5, 0.75]": a vector as a TOML array of floats.
 std::string vec_text(Vec2 v);
+// "[a, b]": two values' text as a TOML array.
+std::string pair_text(const std::string& a, const std::string& b);
 
 // The top row of a hydrostatic layer, relative to its site (docs/math.md, "Hydrostatic layout" (H1)-(H4)): the
 // cell is [−h/2, h/2] × [bottom, ∞) ∩ disk(0, radius), of area h² and centroid (0, s).

@@ -89,13 +89,7 @@ std::string toml_value(E v) { return quoted_string(to_string(v)); }
 // A component that reads back as the same number is written as one, any other as a string.
 std::string velocity_component_text(const std::string& component);
 inline std::string toml_value(const VelocityDef& v) {
-    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "[" + std::string temporaries.
-    std::string text = "[";
-    text += velocity_component_text(v.x);
-    text += ", ";
-    text += velocity_component_text(v.y);
-    text += "]";
-    return text;
+    return pair_text(velocity_component_text(v.x), velocity_component_text(v.y));
 }
 
 inline std::string toml_type(double) { return "float"; }

@@ -213,4 +213,10 @@ struct Simulation {
 // below its cell's centroid, in cell sizes (docs/scenes.md).
 double softness(const SceneDef& scene, std::size_t fluid_index);
 
+// Whether the scene's time step and softness lie in the region where the stability maps of
+// docs/validation.md ("Where the methods fail": drop and dam-break over ω dt and S, both solvers, both
+// backends) found runs stable: "" inside it, else a warning naming the fluid, its ω dt = dt / (ε √ρ) and
+// S, and what the maps found there. otfluid-run prints it and runs anyway.
+std::string stability_warning(const SceneDef& scene);
+
 }  // namespace otfluid
