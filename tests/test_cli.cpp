@@ -253,6 +253,39 @@ TEST_CASE("otfluid-run: dumps every N steps, frames only to the GIF", "[cli]") {
     CHECK(read_metrics(folder / "out" / "metrics.csv").rows.size() == 6);
 }
 
+TEST_CASE("otfluid-run: output.interior_air adds the interior-air columns and changes nothing else", "[cli]") {
+    // Without the key nothing of it is computed; with it every solve keeps its boundaries to trace the
+    // free surface, which must not change the solves (the same diagrams, the same numbers).
+    const fs::path folder = scratch_folder("interior-air");
+    const std::string run = small_drop + " --steps 4 --frame-every 2 --image-size 32 --no-gif";
+    REQUIRE(run_app(folder, run + " --out plain").code == 0);
+    REQUIRE(run_app(folder, run + " --set output.interior_air=true --out air").code == 0);
+    const Metrics plain = read_metrics(folder / "plain" / "metrics.csv");
+    const Metrics air = read_metrics(folder / "air" / "metrics.csv");
+    REQUIRE(plain.rows.size() == 5);
+    REQUIRE(air.rows.size() == 5);
+    const std::vector<std::string> extra = {"isolated_cells", "surface_cells", "air_pockets", "interior_air", "fluid_fraction"};
+    std::vector<std::string> expected = plain.columns;
+    expected.insert(expected.end(), extra.begin(), extra.end());
+    CHECK(air.columns == expected);
+    for (const std::string& column : extra)
+        CHECK(std::find(plain.columns.begin(), plain.columns.end(), column) == plain.columns.end());
+    for (std::size_t k = 0; k < 5; ++k) {
+        INFO("step " << k);
+        for (const std::string& column : plain.columns)
+            if (!column.ends_with("_ms") && column != "solver") CHECK(plain.number(k, column) == air.number(k, column));
+        // A settled drop starts at zero pressure, with pockets between its cells (docs/cli.md).
+        CHECK(air.number(k, "surface_cells") > 0.0);
+        CHECK(air.number(k, "air_pockets") >= 0.0);
+        CHECK(air.number(k, "fluid_fraction") > 0.9);
+        CHECK(air.number(k, "fluid_fraction") <= 1.0);
+        CHECK_THAT(air.number(k, "fluid_fraction"),
+                   Catch::Matchers::WithinRel(air.number(k, "fluid_volume") /
+                                                  (air.number(k, "fluid_volume") + air.number(k, "interior_air")),
+                                              1e-12));
+    }
+}
+
 TEST_CASE("otfluid-run: an output folder holding a run is refused unless --overwrite", "[cli]") {
     const fs::path folder = scratch_folder("overwrite");
     REQUIRE(run_app(folder, small_drop + " --steps 1 --image-size 32 --out out").code == 0);
@@ -376,10 +409,8 @@ TEST_CASE("otfluid-run: every preset runs a few steps at small N and its outputs
             const fs::path folder = scratch_folder("preset-" + name);
             std::string arguments = "--preset " + name + " --steps 2 --frame-every 1 --image-size 48 --quiet --out out";
             const otfluid::SceneDef scene = otfluid::preset_scene(name);
-            // The tank's lattice fixes its particle count; the others shrink to keep the test fast.
-            if (name != "tank")
-                for (std::size_t f = 0; f < scene.fluids.size(); ++f)
-                    arguments += " --set fluid." + std::to_string(f) + ".particles=" + std::to_string(120 / scene.fluids.size());
+            // Shrunk to keep the test fast (lattices to a count that fills their regions).
+            for (const std::string& set : otfluid::test::small_preset_overrides(name, 120)) arguments += " --set " + set;
             const Outcome outcome = run_app(folder, arguments);
             INFO(outcome.err);
             REQUIRE(outcome.code == 0);

@@ -95,7 +95,7 @@ ResumePoint find_resume_point(const fs::path& folder, const otfluid::SceneDef& s
     point.stepper = otfluid::make_stepper_def(scene);
     check_dump_fits(*point.dump, *point.stepper, scene, point.step, dump_file.string());
 
-    point.metrics = read_metrics_prefix(folder / run_entry::metrics, point.step);
+    point.metrics = read_metrics_prefix(folder / run_entry::metrics, point.step, scene.output.interior_air);
     if (point.metrics.rows.empty() || point.metrics.rows.back().step != point.step)
         throw Error(named + ": metrics.csv has no row for step " + std::to_string(point.step) + " of " + point.dump_name +
                     " (rows up to step " +

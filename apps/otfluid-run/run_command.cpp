@@ -219,7 +219,7 @@ private:
     void open_outputs(RunStart& start) {
         otfluid::write_file_atomically(folder_ / run_entry::scene, otfluid::to_toml(scene_));
         if (!start.resume || !start.resume->from_dump()) {
-            metrics_.emplace(folder_ / run_entry::metrics);
+            metrics_.emplace(folder_ / run_entry::metrics, scene_.output.interior_air);
             return;
         }
         const ResumePoint& point = *start.resume;
@@ -227,7 +227,7 @@ private:
         gif_ = std::move(start.gif);
         // The killed run's temporary files, the animation's source among them, now that it is copied.
         remove_temporary_files(folder_, otfluid::temporary_path_for(folder_ / run_entry::gif));
-        metrics_.emplace(folder_ / run_entry::metrics, point.metrics.bytes);
+        metrics_.emplace(folder_ / run_entry::metrics, point.metrics.bytes, scene_.output.interior_air);
         for (const MetricsRow& row : point.metrics.rows) summary_.count(row);
         summary_.frame_count = scene_.output.frames ? point.frames : 0;
         if (scene_.output.vtk) {
@@ -243,7 +243,7 @@ private:
         const bool resumed = start.resume && start.resume->from_dump();
         const long first = start.state.step;
         stepper_.emplace(std::move(start.stepper), std::move(start.state),
-                         otfluid::StepOptions{.keep_boundaries = !resumed && schedule_.draws(first)});
+                         otfluid::StepOptions{.keep_boundaries = !resumed && keeps_boundaries(first)});
         const otfluid::StepReport& initial = stepper_->initial_report();
         summary_.steps_completed = first;
         if (resumed) {
@@ -276,7 +276,7 @@ private:
                 interrupted(signal);
                 return;
             }
-            const otfluid::StepReport report = stepper_->step({.keep_boundaries = schedule_.draws(k + 1)});
+            const otfluid::StepReport report = stepper_->step({.keep_boundaries = keeps_boundaries(k + 1)});
             if (!report.ok()) {
                 const double dt = scene_.simulation.dt;
                 fail("step " + std::to_string(k) + " → " + std::to_string(k + 1) + " (t = " +
@@ -305,6 +305,12 @@ private:
             std::cerr << "otfluid-run: warning: " << warning << "\n";
             summary_.warning = warning;
         }
+    }
+
+    // The solve at step k keeps its cells' boundaries for the pictures, and at every step for the interior
+    // air's columns (which would otherwise build each diagram again).
+    bool keeps_boundaries(long k) const {
+        return schedule_.draws(k) || (scene_.output.interior_air && scene_.free_surface());
     }
 
     // Whether the stepper's solve has a cell per particle (a failed solve may have none to draw or measure).
@@ -360,7 +366,7 @@ private:
     }
 
     // The frame's cells for ParaView, and the .pvd series rewritten to list every file so far (so an
-    // interrupted run's series is complete up to its last frame). Pressure: p_i = w_i / (2ε²), docs/math.md (S4).
+    // interrupted run's series is complete up to its last frame). Pressure: p_i = w_i / (2ε²), docs/math.md (S6).
     void write_vtk(const otfluid::OtResult& ot) {
         const otfluid::State& state = stepper_->state();
         const double to_pressure = 0.5 / (scene_.simulation.epsilon * scene_.simulation.epsilon);
@@ -525,6 +531,8 @@ otfluid::Simulation set_up(const otfluid::SceneDef& scene, const RunOptions& opt
                   << " (layout " << duration_text(simulation.setup.layout_ms) << ", settling "
                   << duration_text(simulation.setup.settle_ms) << ")\n";
     if (!simulation.setup.warning.empty()) std::cerr << "otfluid-run: warning: " << simulation.setup.warning << "\n";
+    if (const std::string unstable = otfluid::stability_warning(scene); !unstable.empty())
+        std::cerr << "otfluid-run: warning: " << unstable << "\n";
     return simulation;
 }
 

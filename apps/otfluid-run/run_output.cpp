@@ -48,6 +48,31 @@ std::string clock_text(double seconds) {
 
 }  // namespace
 
+otfluid::InteriorAirReport measure_interior_air(const otfluid::Stepper& stepper) {
+    const otfluid::OtResult& ot = stepper.solve();
+    const otfluid::State& state = stepper.state();
+    otfluid::InteriorAirReport report;
+    if (!stepper.def().free_surface || ot.weights.size() != state.positions.size() ||
+        ot.diagram.cells.size() != state.positions.size()) {
+        for (const otfluid::Cell& cell : ot.diagram.cells) {
+            report.fluid_cells += !cell.empty();
+            report.fluid_area += cell.area;
+        }
+        return report;
+    }
+    const bool has_boundaries = std::any_of(ot.diagram.cells.begin(), ot.diagram.cells.end(),
+                                            [](const otfluid::Cell& cell) { return !cell.boundary.empty(); });
+    if (has_boundaries) return otfluid::interior_air(ot.diagram, state.positions, ot.weights);
+    // The solve kept no boundaries (no frame at this step): the same diagram again, with them.
+    otfluid::DiagramDef def;
+    def.box = stepper.def().box;
+    def.air_weight = 0.0;
+    def.backend = stepper.def().solver.backend;
+    def.keep_boundaries = true;
+    const otfluid::PowerDiagram diagram = otfluid::compute_power_diagram(state.positions, ot.weights, def);
+    return otfluid::interior_air(diagram, state.positions, ot.weights);
+}
+
 std::string duration_text(double ms) {
     return ms >= 1000.0 ? otfluid::rounded_text(ms / 1000.0, 3) + " s" : otfluid::rounded_text(ms, 3) + " ms";
 }
@@ -56,7 +81,8 @@ bool MetricsRow::finite() const {
     bool all = true;
     for (const double v : {time, max_relative_area_error, fluid_volume, energies.kinetic, energies.potential,
                            energies.spring, energies.total(), centre_of_mass.x, centre_of_mass.y, profile.solve_ms,
-                           profile.integrate_ms, profile.walls_ms, profile.predict_ms, output_ms})
+                           profile.integrate_ms, profile.walls_ms, profile.predict_ms, output_ms,
+                           interior_air.interior_air, interior_air.fluid_fraction()})
         all = all && std::isfinite(v);
     visit_solve_phases(profile.solve, [&](std::string_view, double v) { all = all && std::isfinite(v); });
     return all;
@@ -76,10 +102,11 @@ MetricsRow measure(const otfluid::Stepper& stepper, const otfluid::StepReport& r
     row.energies = stepper.energies();
     row.centre_of_mass = stepper.centre_of_mass();
     row.profile = report.profile;
+    if (scene.output.interior_air) row.interior_air = measure_interior_air(stepper);
     return row;
 }
 
-std::string MetricsFile::header() {
+std::string MetricsFile::header(bool interior_air) {
     std::string text =
         "step,time,solver,diagram_evaluations,substeps,max_relative_area_error,fluid_volume,kinetic_energy,"
         "potential_energy,spring_energy,total_energy,com_x,com_y,solve_ms,integrate_ms,walls_ms,predict_ms,output_ms";
@@ -88,15 +115,18 @@ std::string MetricsFile::header() {
         text += ",solve_";
         text += name;
     });
+    if (interior_air) text += ",isolated_cells,surface_cells,air_pockets,interior_air,fluid_fraction";
     return text;
 }
 
-MetricsFile::MetricsFile(const std::filesystem::path& file) : file_(file), out_(file, std::ios::binary | std::ios::trunc) {
-    out_ << header() << '\n' << std::flush;
+MetricsFile::MetricsFile(const std::filesystem::path& file, bool interior_air)
+    : file_(file), interior_air_(interior_air), out_(file, std::ios::binary | std::ios::trunc) {
+    out_ << header(interior_air) << '\n' << std::flush;
     if (!out_) throw otfluid::Error("cannot write " + file_.string());
 }
 
-MetricsFile::MetricsFile(const std::filesystem::path& file, std::uintmax_t keep_bytes) : file_(file) {
+MetricsFile::MetricsFile(const std::filesystem::path& file, std::uintmax_t keep_bytes, bool interior_air)
+    : file_(file), interior_air_(interior_air) {
     std::error_code error;
     std::filesystem::resize_file(file, keep_bytes, error);
     if (error) throw otfluid::Error("cannot cut " + file_.string() + ": " + error.message());
@@ -104,16 +134,17 @@ MetricsFile::MetricsFile(const std::filesystem::path& file, std::uintmax_t keep_
     if (!out_) throw otfluid::Error("cannot write " + file_.string());
 }
 
-MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_step) {
+MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_step, bool interior_air) {
     const std::string text = otfluid::read_text_file(file, "metrics file", otfluid::max_data_file_bytes);
     const std::string name = file.string();
-    const std::string expected = MetricsFile::header() + "\n";
+    const std::string columns = MetricsFile::header(interior_air);
+    const std::string expected = columns + "\n";
     if (text.compare(0, expected.size(), expected) != 0)
-        throw otfluid::Error(name + ":1: not the header this version of otfluid writes (" + MetricsFile::header() + ")");
+        throw otfluid::Error(name + ":1: not the header this version of otfluid writes for this scene (" + columns + ")");
     std::vector<std::string> header;
     for (std::size_t from = 0;;) {
-        const std::size_t comma = MetricsFile::header().find(',', from);
-        header.push_back(MetricsFile::header().substr(from, comma == std::string::npos ? std::string::npos : comma - from));
+        const std::size_t comma = columns.find(',', from);
+        header.push_back(columns.substr(from, comma == std::string::npos ? std::string::npos : comma - from));
         if (comma == std::string::npos) break;
         from = comma + 1;
     }
@@ -232,6 +263,14 @@ void MetricsFile::append(const MetricsRow& row) {
         line += ',';
         line += milliseconds(ms);
     });
+    const otfluid::InteriorAirReport& air = row.interior_air;
+    if (interior_air_)
+        for (const std::string& cell : {std::to_string(air.isolated_cells), std::to_string(air.surface_cells),
+                                    std::to_string(air.air_pockets), format_double(air.interior_air),
+                                    format_double(air.fluid_fraction())}) {
+        line += ',';
+        line += cell;
+    }
     line += '\n';
     // One write and a flush per line: a reader (or a run killed half-way) never sees half a row.
     out_ << line << std::flush;

@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "otfluid/diagnostics.hpp"
 #include "otfluid/scene.hpp"
 #include "otfluid/stepper.hpp"
 
@@ -30,6 +31,7 @@ struct MetricsRow {
     otfluid::Vec2 centre_of_mass;     // weighted by the masses ρ_i λ_i
     otfluid::StepProfile profile;
     double output_ms = 0.0;           // frame and dump of this step
+    otfluid::InteriorAirReport interior_air;  // the last columns (docs/cli.md): air opened inside the fluid
 
     bool finite() const;              // only finite rows are written
 };
@@ -37,18 +39,24 @@ struct MetricsRow {
 // The row of the stepper's current state, from the report of the step (or initial solve) that made it.
 MetricsRow measure(const otfluid::Stepper& stepper, const otfluid::StepReport& report, const otfluid::SceneDef& scene);
 
+// The interior air of the stepper's current solve (otfluid/diagnostics.hpp); builds the diagram again with
+// its boundaries when the solve kept none (a run with output.interior_air keeps them at every step). Zero counts and a fluid fraction of 1 without a free surface.
+otfluid::InteriorAirReport measure_interior_air(const otfluid::Stepper& stepper);
+
 // metrics.csv: the header when opened, then one complete, flushed line per append. Throws otfluid::Error.
 class MetricsFile {
 public:
-    explicit MetricsFile(const std::filesystem::path& file);
+    // `interior_air`: the five interior-air columns at the end (output.interior_air).
+    MetricsFile(const std::filesystem::path& file, bool interior_air);
     // An existing file cut to its first `keep_bytes` (the header and the rows a resumed run keeps), then
     // appended to.
-    MetricsFile(const std::filesystem::path& file, std::uintmax_t keep_bytes);
+    MetricsFile(const std::filesystem::path& file, std::uintmax_t keep_bytes, bool interior_air);
     void append(const MetricsRow& row);
-    static std::string header();
+    static std::string header(bool interior_air);
 
 private:
     std::filesystem::path file_;
+    bool interior_air_ = false;
     std::ofstream out_;
 };
 
@@ -60,7 +68,7 @@ struct MetricsPrefix {
     std::vector<MetricsRow> rows;
     std::uintmax_t bytes = 0;
 };
-MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_step);
+MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_step, bool interior_air);
 
 // Which steps get a frame and a dump: a frame every frame_every steps and at the last step, a dump every
 // dump_every steps (none with 0) and at the last step.

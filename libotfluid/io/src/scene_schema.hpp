@@ -41,6 +41,7 @@ struct NotEmpty {};
 // A fluid's particle count: at least 1, and at most SceneLimits::max_particles (all fluids together are
 // checked against it too, in scene.cpp).
 struct ParticleCount {};
+struct Expressions {};  // a velocity's two components parse and evaluate (muparser)
 
 inline std::string limit_text(NoLimit) { return ""; }
 inline std::string limit_text(Finite) { return "finite"; }
@@ -56,6 +57,7 @@ inline std::string limit_text(NotEmpty) { return "not empty"; }
 inline std::string limit_text(ParticleCount) {
     return "1 … " + std::to_string(SceneLimits::max_particles) + ", all fluids together";
 }
+inline std::string limit_text(Expressions) { return "numbers or expressions in x, y"; }
 
 template <class T>
 std::string violation(const T&, NoLimit) { return {}; }
@@ -96,6 +98,7 @@ std::string violation(T v, ParticleCount) {
     if (v < 1) return "must be at least 1";
     return static_cast<long long>(v) > SceneLimits::max_particles ? too_many_particles(v) : "";
 }
+inline std::string violation(const VelocityDef& v, Expressions) { return velocity_error(v); }
 
 // ---- Values as TOML text (the writer, messages, the key list's defaults and types).
 
@@ -107,6 +110,11 @@ inline std::string toml_value(const std::string& v) { return quoted_string(v); }
 inline std::string toml_value(Vec2 v) { return vec_text(v); }
 template <NamedEnum E>
 std::string toml_value(E v) { return quoted_string(to_string(v)); }
+// A component that reads back as the same number is written as one, any other as a string.
+std::string velocity_component_text(const std::string& component);
+inline std::string toml_value(const VelocityDef& v) {
+    return pair_text(velocity_component_text(v.x), velocity_component_text(v.y));
+}
 
 inline std::string toml_type(double) { return "float"; }
 template <std::integral T>
@@ -114,6 +122,7 @@ std::string toml_type(T) { return "integer"; }
 inline std::string toml_type(bool) { return "boolean"; }
 inline std::string toml_type(const std::string&) { return "string"; }
 inline std::string toml_type(Vec2) { return "[x, y]"; }
+inline std::string toml_type(const VelocityDef&) { return "[x, y]"; }
 template <NamedEnum E>
 std::string toml_type(E) { return "string"; }
 
@@ -165,6 +174,7 @@ void visit_fields(Def& d, Visitor&& v) {
     v("relax_iterations", d.relax_iterations, IntegerRange{0, 1000});
     v("perturbation_amplitude", d.perturbation_amplitude, Finite{});
     v("perturbation_wavenumber", d.perturbation_wavenumber, AtLeast{0});
+    v("perturbation_shape", d.perturbation_shape, NoLimit{});
 }
 
 template <class Def, class Visitor>
@@ -178,6 +188,7 @@ void visit_fields(Def& d, Visitor&& v) {
     v("shade_by_speed", d.shade_by_speed, NoLimit{});
     v("cell_edges", d.cell_edges, NoLimit{});
     v("vtk", d.vtk, NoLimit{});
+    v("interior_air", d.interior_air, NoLimit{});
 }
 
 // A fluid's own keys; its `region` (an array of shapes) is read, checked and written apart.
@@ -188,6 +199,9 @@ void visit_fields(Def& d, Visitor&& v) {
     v("density", d.density, Positive{});
     v("particles", d.particles, ParticleCount{});
     v("layout", d.layout, NoLimit{});
+    v("lattice", d.lattice, NoLimit{});
+    v("velocity", d.velocity, Expressions{});
+    v("file", d.file, NoLimit{});
 }
 
 // A shape's keys besides `shape` (its kind), which depend on the kind.
