@@ -67,7 +67,7 @@ bench_diagram=$build/benchmarks/otfluid-bench-diagram
 bench=$build/benchmarks/otfluid-bench-solvers
 run=$build/apps/otfluid-run/otfluid-run
 baseline_commit=f5c63f4
-baseline_run=$root/build-bench/baseline/apps/otfluid-run/otfluid-run
+baseline_run=${OTFLUID_BASELINE_RUN:-$root/build-bench/baseline/apps/otfluid-run/otfluid-run}
 mkdir -p "$results"
 [[ -z $only ]] && rm -f "$results"/*.csv "$results"/*.txt "$results"/*.json "$results"/*.md
 
