@@ -255,6 +255,10 @@ std::string bits_of(const PowerDiagram& d) {
         text << e.i << ' ' << e.j << ' ';
         put(e.length);
     }
+    for (const Vec2 m : d.edge_midpoints) {
+        put(m.x);
+        put(m.y);
+    }
     return text.str();
 }
 
@@ -751,6 +755,47 @@ TEST_CASE("keep_boundaries = false changes nothing but the boundaries", "[diagra
         PowerDiagram stripped = with;
         for (Cell& c : stripped.cells) c.boundary.clear();
         CHECK(bits_of(stripped) == bits_of(without));
+    }
+}
+
+TEST_CASE("edge_midpoints adds the shared edges' midpoints, the same on both backends, and changes nothing else", "[diagram]") {
+    Random random(12);
+    std::vector<Vec2> sites(300);
+    std::vector<double> weights(300);
+    for (std::size_t i = 0; i < sites.size(); ++i) {
+        sites[i] = {random.uniform(0.0, 1.0), random.uniform(0.0, 1.0)};
+        weights[i] = random.uniform(0.2, 0.6) / 300;
+    }
+    for (const bool air : {false, true}) {
+        INFO((air ? "air" : "no air"));
+        std::vector<PowerDiagram> with_midpoints;
+        for (const DiagramBackend backend : both_backends) {
+            DiagramDef def;
+            def.backend = backend;
+            if (air) def.air_weight = 0.0;
+            const PowerDiagram plain = otfluid::compute_power_diagram(sites, weights, def);
+            CHECK(plain.edge_midpoints.empty());
+            def.edge_midpoints = true;
+            PowerDiagram with = otfluid::compute_power_diagram(sites, weights, def);
+            REQUIRE(with.edge_midpoints.size() == with.edges.size());
+            PowerDiagram stripped = with;
+            stripped.edge_midpoints.clear();
+            CHECK(bits_of(stripped) == bits_of(plain));
+            // Each midpoint lies on its pair's power bisector, |m − y_i|² − w_i = |m − y_j|² − w_j.
+            for (std::size_t k = 0; k < with.edges.size(); ++k) {
+                const otfluid::SharedEdge& e = with.edges[k];
+                const Vec2 m = with.edge_midpoints[k];
+                const double power_i = otfluid::squared_norm(m - sites[e.i]) - weights[e.i];
+                const double power_j = otfluid::squared_norm(m - sites[e.j]) - weights[e.j];
+                CHECK_THAT(power_i - power_j, WithinAbs(0.0, 1e-13));
+            }
+            with_midpoints.push_back(std::move(with));
+        }
+        REQUIRE(with_midpoints[0].edges.size() == with_midpoints[1].edges.size());
+        for (std::size_t k = 0; k < with_midpoints[0].edges.size(); ++k) {
+            CHECK_THAT(with_midpoints[0].edge_midpoints[k].x, WithinAbs(with_midpoints[1].edge_midpoints[k].x, 1e-12));
+            CHECK_THAT(with_midpoints[0].edge_midpoints[k].y, WithinAbs(with_midpoints[1].edge_midpoints[k].y, 1e-12));
+        }
     }
 }
 

@@ -53,7 +53,7 @@ otfluid::PowerDiagram two_halves() {
     otfluid::PowerDiagram diagram;
     diagram.cells.push_back(cell_of({{{0, 0}, box_edge}, {{1, 0}, 1}, {{1, 1}, box_edge}, {{0, 1}, box_edge}}, 1.0));
     diagram.cells.push_back(cell_of({{{1, 0}, box_edge}, {{2, 0}, box_edge}, {{2, 1}, box_edge}, {{1, 1}, 0}}, 1.0));
-    diagram.edges.push_back({0, 1, 1.0, {1.0, 0.5}});
+    diagram.edges.push_back({0, 1, 1.0});
     diagram.box_area = 2.0;
     return diagram;
 }

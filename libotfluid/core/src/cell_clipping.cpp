@@ -126,7 +126,7 @@ CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight,
     return result;
 }
 
-PowerDiagram assemble_diagram(std::vector<CellResult>& results, const Box& box) {
+PowerDiagram assemble_diagram(std::vector<CellResult>& results, const Box& box, bool edge_midpoints) {
     PowerDiagram diagram;
     diagram.box_area = box.area();
     diagram.cells.resize(results.size());
@@ -137,7 +137,10 @@ PowerDiagram assemble_diagram(std::vector<CellResult>& results, const Box& box) 
         diagram.cells[i] = std::move(results[i].cell);
         for (const SharedPiece& piece : results[i].shared)
             if (piece.neighbour > static_cast<int>(i))
-                diagram.edges.push_back({static_cast<int>(i), piece.neighbour, piece.length, piece.midpoint});
+            {
+                diagram.edges.push_back({static_cast<int>(i), piece.neighbour, piece.length});
+                if (edge_midpoints) diagram.edge_midpoints.push_back(piece.midpoint);
+            }
     }
     return diagram;
 }

@@ -115,7 +115,7 @@ CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight,
                        bool keep_boundary);
 
 // Assembles per-site results (indexed by site) into the diagram, shared edges sorted by (i, j).
-PowerDiagram assemble_diagram(std::vector<CellResult>& results, const Box& box);
+PowerDiagram assemble_diagram(std::vector<CellResult>& results, const Box& box, bool edge_midpoints);
 
 PowerDiagram compute_power_diagram_clipper(std::span<const Vec2> sites, std::span<const double> weights,
                                            const DiagramDef& def);

@@ -16,14 +16,19 @@ std::vector<double> area_change_of_moves(const PowerDiagram& diagram, std::span<
         throw Error("area change of moves: " + count_text(static_cast<long>(diagram.cells.size()), "cell") + ", " +
                     count_text(static_cast<long>(sites.size()), "site") + " and " +
                     count_text(static_cast<long>(moves.size()), "move"));
+    if (diagram.edge_midpoints.size() != diagram.edges.size())
+        throw Error("area change of moves: the diagram has no edge midpoints (build it with DiagramDef::edge_midpoints, "
+                    "or solve with OtDef::edge_midpoints)");
     std::vector<double> change(sites.size(), 0.0);
-    for (const SharedEdge& e : diagram.edges) {
+    for (std::size_t k = 0; k < diagram.edges.size(); ++k) {
+        const SharedEdge& e = diagram.edges[k];
+        const Vec2 midpoint = diagram.edge_midpoints[k];
         const double distance = norm(sites[e.j] - sites[e.i]);
         if (!(e.length > 0.0) || !(distance > 0.0)) continue;
         // The bisector moves along y_j − y_i by ((m − y_i)·δy_i − (m − y_j)·δy_j) / |y_i − y_j| at the
         // edge's midpoint m (and linearly along the edge): area flows from j to i at that rate times ℓ_ij.
         const double flow = e.length / distance *
-                            (dot(e.midpoint - sites[e.i], moves[e.i]) - dot(e.midpoint - sites[e.j], moves[e.j]));
+                            (dot(midpoint - sites[e.i], moves[e.i]) - dot(midpoint - sites[e.j], moves[e.j]));
         change[e.i] += flow;
         change[e.j] -= flow;
     }

@@ -20,6 +20,7 @@ DiagramDef OtProblem::diagram_def() const {
     d.box = def->box;
     d.backend = def->solver.backend;
     d.keep_boundaries = def->keep_boundaries;
+    d.edge_midpoints = def->edge_midpoints;
     if (def->free_surface) d.air_weight = 0.0;
     return d;
 }

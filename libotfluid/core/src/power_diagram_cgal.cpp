@@ -76,7 +76,7 @@ struct CgalDiagramBuilder::Impl {
     std::vector<int> row_start;
     std::vector<Link> links;
     std::vector<double> shared_length;   // aligned with links; no_shared_edge when not an edge
-    std::vector<Vec2> shared_midpoint;   // aligned with links: the shared edge's midpoint
+    std::vector<Vec2> shared_midpoint;   // aligned with links: the shared edge's midpoint (DiagramDef::edge_midpoints)
     std::vector<std::array<int, 3>> faces;  // vertex ranks counter-clockwise, infinite_vertex for the infinite one
     std::vector<int> fill;
 
@@ -231,16 +231,14 @@ void CgalDiagramBuilder::Impl::cell_of(int r, Cell& cell, LabelledPolygon& polyg
         int k = row_start[row];
         while (links[static_cast<std::size_t>(k)].j != j) ++k;
         double& slot = shared_length[static_cast<std::size_t>(k)];
-        Vec2& middle = shared_midpoint[static_cast<std::size_t>(k)];
-        if (slot == no_shared_edge) {
-            slot = length;
-            middle = midpoint;
-        } else {
+        if (def.edge_midpoints) {
+            Vec2& middle = shared_midpoint[static_cast<std::size_t>(k)];
             // Pieces of one bisector (split at a vertex of zero length): the length-weighted mean of their midpoints.
-            const double total = slot + length;
-            if (total > 0.0) middle = (slot / total) * middle + (length / total) * midpoint;
-            slot = total;
+            const double total = (slot == no_shared_edge ? 0.0 : slot) + length;
+            if (slot == no_shared_edge) middle = midpoint;
+            else if (total > 0.0) middle = (slot / total) * middle + (length / total) * midpoint;
         }
+        slot = (slot == no_shared_edge ? 0.0 : slot) + length;
     });
 }
 
@@ -266,7 +264,8 @@ void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagr
         visible[static_cast<std::size_t>(v->info())] = 1;
     list_links(triangulation);
     shared_length.assign(links.size(), no_shared_edge);
-    shared_midpoint.resize(links.size());
+    if (def.edge_midpoints) shared_midpoint.resize(links.size());
+    else shared_midpoint = {};
     out.box_area = def.box.area();
     out.cells.resize(sites.size());
 
@@ -292,13 +291,16 @@ void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagr
     // Each pair once, from the cell of its smaller site: sorted by (i, j). Serial: a second parallel loop
     // and its barriers cost more than they saved when another process held the second core.
     out.edges.clear();
+    out.edge_midpoints.clear();
     for (int i = 0; i < n; ++i) {
         const std::size_t row = static_cast<std::size_t>(rank[static_cast<std::size_t>(i)]);
         for (int k = row_start[row]; k < row_start[row + 1]; ++k) {
             const Link& link = links[static_cast<std::size_t>(k)];
             const double length = shared_length[static_cast<std::size_t>(k)];
-            if (link.j > i && length != no_shared_edge)
-                out.edges.push_back({i, link.j, length, shared_midpoint[static_cast<std::size_t>(k)]});
+            if (link.j > i && length != no_shared_edge) {
+                out.edges.push_back({i, link.j, length});
+                if (def.edge_midpoints) out.edge_midpoints.push_back(shared_midpoint[static_cast<std::size_t>(k)]);
+            }
         }
     }
 }

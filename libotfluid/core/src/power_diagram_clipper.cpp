@@ -21,7 +21,7 @@ PowerDiagram compute_power_diagram_clipper(std::span<const Vec2> sites, std::spa
             results[i] = finish_cell(polygon, sites[i], weights[i], def.air_weight, def.keep_boundaries);
         }
     }
-    return assemble_diagram(results, def.box);
+    return assemble_diagram(results, def.box, def.edge_midpoints);
 }
 
 }  // namespace otfluid::detail

@@ -45,12 +45,11 @@ struct Cell {
     bool empty() const { return area <= 0.0; }
 };
 
-// Two neighbouring cells, i < j, and their common edge after box and disk clipping: its length and midpoint.
+// Two neighbouring cells, i < j, and the length of their common edge after box and disk clipping.
 struct SharedEdge {
     int i = 0;
     int j = 0;
     double length = 0.0;
-    Vec2 midpoint;
 };
 
 struct DiagramDef {
@@ -58,11 +57,14 @@ struct DiagramDef {
     std::optional<double> air_weight;     // set: free surface (cells clipped by their disks)
     DiagramBackend backend = DiagramBackend::cgal;
     bool keep_boundaries = true;          // false: skip storing boundaries (the solver's inner loop)
+    bool edge_midpoints = false;          // fill PowerDiagram::edge_midpoints (the weight predictor needs them)
 };
 
 struct PowerDiagram {
     std::vector<Cell> cells;              // one per input site, by input index
     std::vector<SharedEdge> edges;        // sorted by (i, j), each pair once
+    std::vector<Vec2> edge_midpoints;     // aligned with edges, only with DiagramDef::edge_midpoints (G8): kept
+                                          // apart so that solves without the predictor pay nothing for them
     double box_area = 0.0;
 
     double fluid_area() const;            // Σ |C_i|, summed in index order

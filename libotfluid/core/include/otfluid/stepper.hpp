@@ -59,6 +59,7 @@ inline OtDef ot_def(const StepperDef& def, bool keep_boundaries = false) {
     ot.box = def.box;
     ot.free_surface = def.free_surface;
     ot.keep_boundaries = keep_boundaries;
+    ot.edge_midpoints = def.warm_start == WarmStart::predicted;   // the next step's predictor reads them
     ot.solver = def.solver;
     return ot;
 }
