@@ -104,20 +104,16 @@ ResumePoint find_resume_point(const fs::path& folder, const otfluid::SceneDef& s
     if (point.step == steps) return point;   // complete: nothing to run
     const OutputSchedule schedule(scene);
     point.frames = schedule.frames_before_end(point.step);
-    if (scene.output.frames) {
-        const auto frames = frame_files(folder);
+    // Every picture the run drew up to the resumed step, numbered from 0: the PNG frames and the VTK cells.
+    const auto require_first = [&](const std::vector<std::pair<long, fs::path>>& files, const std::string& folder_name,
+                                   std::string (*name_of)(long)) {
         for (int k = 0; k < point.frames; ++k)
-            if (static_cast<int>(frames.size()) <= k || frames[static_cast<std::size_t>(k)].first != k)
-                throw Error(named + ": frames/" + frame_name(k) + " is missing (the run at step " +
+            if (static_cast<int>(files.size()) <= k || files[static_cast<std::size_t>(k)].first != k)
+                throw Error(named + ": " + folder_name + "/" + name_of(k) + " is missing (the run at step " +
                             std::to_string(point.step) + " drew " + std::to_string(point.frames) + " frames)");
-    }
-    if (scene.output.vtk) {
-        const auto cells = vtk_cell_files(folder);
-        for (int k = 0; k < point.frames; ++k)
-            if (static_cast<int>(cells.size()) <= k || cells[static_cast<std::size_t>(k)].first != k)
-                throw Error(named + ": vtk/" + vtk_cells_name(k) + " is missing (the run at step " +
-                            std::to_string(point.step) + " wrote " + std::to_string(point.frames) + " of them)");
-    }
+    };
+    if (scene.output.frames) require_first(frame_files(folder), run_entry::frames, frame_name);
+    if (scene.output.vtk) require_first(vtk_cell_files(folder), run_entry::vtk, vtk_cells_name);
     if (scene.output.gif) {
         // The finished animation, or the temporary file a killed run was writing: any with enough frames.
         std::vector<fs::path> candidates;

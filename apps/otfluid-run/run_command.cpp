@@ -231,10 +231,13 @@ private:
         for (const MetricsRow& row : point.metrics.rows) summary_.count(row);
         summary_.frame_count = scene_.output.frames ? point.frames : 0;
         if (scene_.output.vtk) {
-            // The series lists the kept files with the times of their rows, as the earlier run wrote it.
-            for (const MetricsRow& row : point.metrics.rows)
-                if (static_cast<int>(vtk_steps_.size()) < point.frames && schedule_.draws(row.step))
-                    vtk_steps_.push_back({row.time, vtk_cells_name(static_cast<long>(vtk_steps_.size()))});
+            // The series of the kept files, as the earlier run wrote it (the drawn steps k and their times
+            // k dt), written again at once: the files after them are gone (remove_frames_after).
+            for (long k = 0; k <= point.step && static_cast<int>(vtk_steps_.size()) < point.frames; ++k)
+                if (schedule_.draws(k))
+                    vtk_steps_.push_back({otfluid::rounded(static_cast<double>(k) * scene_.simulation.dt, 15),
+                                          vtk_cells_name(static_cast<long>(vtk_steps_.size()))});
+            otfluid::write_file_atomically(folder_ / run_entry::vtk / run_entry::vtk_series, otfluid::vtk_collection(vtk_steps_));
             summary_.vtk_files = static_cast<int>(vtk_steps_.size());
         }
     }

@@ -30,6 +30,7 @@ struct LbfgsContext {
     std::vector<double> weights;       // scratch: the weights at z
     PowerDiagram start_diagram;        // the diagram at the starting z, built to find d: NLopt's first call
     std::vector<double> start_z;       // reuses it
+    std::vector<double> start_weights; // the (gauged) weights start_diagram was built at
     int evaluations = 0;
     double best_error = 0.0;
     std::vector<double> best_weights;
@@ -55,6 +56,8 @@ double objective(const std::vector<double>& x, std::vector<double>& gradient, vo
         }
         // The first call is at the start, whose diagram was built to find the scaling.
         const bool at_start = !ctx.start_z.empty() && x == ctx.start_z;
+        // At the start x · scale need not be the starting weights bit for bit: the diagram's own are taken.
+        if (at_start) ctx.weights = ctx.start_weights;
         PowerDiagram diagram = at_start ? std::move(ctx.start_diagram) : p.gauged_diagram(ctx.weights, ctx.profile);
         ctx.start_z.clear();
         if (!at_start) ++ctx.evaluations;
@@ -165,6 +168,7 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
     std::vector<double> x(n);
     for (std::size_t i = 0; i < n; ++i) x[i] = weights[i] / ctx.scale[i];
     ctx.start_z = x;
+    ctx.start_weights = weights;
     std::string nlopt_outcome;
     // When NLopt stops by itself (its line search fails: "nlopt failure", roundoff, ftol on a step of
     // exactly zero change), restart from the best point with an empty memory, as long as the last run
