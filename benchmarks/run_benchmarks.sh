@@ -236,8 +236,11 @@ if wanted comparison; then
         local load log=$points/log.txt status evaluations seconds peak
         load=$(cut -d' ' -f1 /proc/loadavg)
         if [[ $version == current ]]; then
+          # A failed solve must not be read from the previous one's files.
+          rm -f "$points/out.csv" "$points/summary.json"
           OMP_NUM_THREADS=2 /usr/bin/time -f "peak_kib %M" -o "$points/time.txt" "$run" solve --sites "$sites" "${volume[@]}" \
             --tolerance 1e-6 --out "$points/out.csv" --json "$points/summary.json" > /dev/null 2> "$log" || true
+          [[ -f $points/summary.json ]] || { cat "$log" >&2; echo "run_benchmarks: solve failed" >&2; exit 1; }
           status=$($python -c "import json,sys; print(json.load(open(sys.argv[1]))['status'])" "$points/summary.json")
           evaluations=$($python -c "import json,sys; print(json.load(open(sys.argv[1]))['evaluations'])" "$points/summary.json")
           seconds=$($python -c "import json,sys; print(json.load(open(sys.argv[1]))['profile']['total_ms'] / 1000)" "$points/summary.json")

@@ -406,6 +406,11 @@ TEST_CASE("output folders: symbolic links, non-folders and folders inside anothe
         CHECK_THAT(outcome.err, Contains("is inside the folder of a run") && Contains("run"));
     }
     CHECK(read_text(folder / "run" / "metrics.csv") == metrics);
+    // A solve's own summary does not make its folder a run: the same solve again writes beside it.
+    for (int twice = 0; twice < 2; ++twice)
+        CHECK(run_app(folder, "solve --sites sites.csv --out r.csv --json summary.json").code == 0);
+    fs::remove(folder / "r.csv");
+    fs::remove(folder / "summary.json");
     const Outcome same = run_app(folder, "solve --sites sites.csv --out r.csv --json ./r.csv");
     CHECK(same.code == 2);
     CHECK_THAT(same.err, Contains("name the same file"));

@@ -65,6 +65,7 @@ RandomDiagram random_diagram(std::size_t n, std::uint64_t seed, bool air) {
     r.weights.resize(n);
     for (double& w : r.weights) w = random.uniform(air ? 0.15 : 0.0, air ? 0.5 : 1.0) / static_cast<double>(n);
     if (air) r.def.air_weight = 0.0;
+    r.def.edge_midpoints = true;   // what area_change_of_moves needs
     r.diagram = compute_power_diagram(r.sites, r.weights, r.def);
     return r;
 }
@@ -183,6 +184,9 @@ TEST_CASE("the area change of site moves matches finite differences of the areas
             const double h = 1e-7;
             for (const std::vector<Vec2>& moves : directions) {
                 const std::vector<double> analytic = area_change_of_moves(diagram, sites, moves);
+                PowerDiagram without_midpoints = diagram;
+                without_midpoints.edge_midpoints.clear();
+                CHECK_THROWS_WITH(area_change_of_moves(without_midpoints, sites, moves), Catch::Matchers::Contains("edge midpoints"));
                 auto up = sites, down = sites;
                 for (std::size_t i = 0; i < n; ++i) {
                     up[i] += h * moves[i];
@@ -210,7 +214,8 @@ TEST_CASE("the weight predictor's area error is second order in the move, the pr
             const std::size_t n = 400;
             const auto sites = test::jittered_grid(20, 51);
             const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
-            const OtDef def = make_def(OtMethod::newton, air, 1e-12);
+            OtDef def = make_def(OtMethod::newton, air, 1e-12);
+            def.edge_midpoints = true;   // what the predictor reads from the solve
             OtSolver solver;
             const OtResult solved = solver.solve(sites, targets, def);
             REQUIRE(solved.converged());

@@ -26,10 +26,11 @@ bool exists_no_follow(const fs::path& path) {
     return fs::exists(fs::symlink_status(path, error));
 }
 
-// A folder another run wrote: it has that run's scene.toml and metrics.csv, or its summary.json.
+// A folder another run wrote: it has that run's scene.toml and metrics.csv, the first two files every run
+// writes. (A summary.json alone is no run: `solve --json summary.json` writes one, and a second solve
+// beside it was refused as "inside the folder of a run".)
 bool holds_run(const fs::path& folder) {
-    return (exists_no_follow(folder / run_entry::scene) && exists_no_follow(folder / run_entry::metrics)) ||
-           exists_no_follow(folder / run_entry::summary);
+    return exists_no_follow(folder / run_entry::scene) && exists_no_follow(folder / run_entry::metrics);
 }
 
 // "prefix_00042.suffix" → 42; -1 if the name is not of that form.

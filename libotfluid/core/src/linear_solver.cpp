@@ -135,8 +135,8 @@ private:
 // CHOLMOD's supernodal (or, for small fill, simplicial) Cholesky, through its C API with a view of Eigen's
 // arrays (stype −1: CHOLMOD reads the lower triangle). Ordered by geometric nested dissection from the sites
 // (nested_dissection.hpp), or by AMD or METIS. The symbolic analysis (ordering, elimination tree,
-// supernodes) is kept while the pattern stays the same: in a solve's last steps and between the steps of a
-// simulation. A different pattern is analysed afresh: an AMD ordering kept from an earlier pattern made L
+// supernodes) is kept while the pattern stays the same, and for the geometric ordering the sites too: in a
+// solve's last steps (between the steps of a simulation the sites move). A different pattern is analysed afresh: an AMD ordering kept from an earlier pattern made L
 // 15 times denser at N = 10⁵ by the fifth step of a cold solve (docs/benchmarks.md). OpenBLAS runs on one
 // thread: with two its results differ in the last bits, and CHOLMOD's with them (a test checks).
 class CholmodSolver final : public LinearSolver {

@@ -335,7 +335,7 @@ bool solve_system(const OtProblem& problem, double error, NewtonWorkspace& works
 
 enum class Damping { accepted, out_of_evaluations, no_acceptable_step };
 
-// The dual's directional derivative along the step, Σ_i (λ_i − |C_i|) δ_i (T3).
+// The dual's directional derivative along the step, Σ_i (λ_i − |C_i|) δ_i: the gradient of (T1)-(T2) along δ (N9).
 double directional_derivative(const OtProblem& problem, const PowerDiagram& diagram, const Vector& step) {
     double slope = 0.0;
     for (std::size_t i = 0; i < problem.size(); ++i)

@@ -212,7 +212,7 @@ HydrostaticStack hydrostatic_stack(const SceneDef& scene, const KeyLocator& wher
         }
     }
 
-    // Bounds on the softness S = s / h, as bounds on ε (eq. (H4), (H6)): every site lies inside its cell
+    // Bounds on the softness S = s / h, as bounds on ε (eq. (H3), (H4), (H6)): every site lies inside its cell
     // only if s < h/2 (the lowest row's sites above the floor), and under a free surface the top row's
     // disks of a square lattice cover the bottom corners of their cells (so the row below stays square) only
     // if s ≥ h/12.

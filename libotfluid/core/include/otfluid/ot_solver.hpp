@@ -53,7 +53,7 @@ inline constexpr std::array<EnumName<NewtonLinearSolver>, 4> newton_linear_solve
 constexpr std::span<const EnumName<NewtonLinearSolver>> names_of(NewtonLinearSolver) { return newton_linear_solver_names; }
 constexpr std::string_view kind_of(NewtonLinearSolver) { return "Newton linear solver"; }
 
-// How a Newton step is damped (docs/math.md, (N6) and (N8)-(N10); docs/benchmarks.md): halving α until every
+// How a Newton step is damped (docs/math.md, (N6) and (N9)-(N10); docs/benchmarks.md): halving α until every
 // cell keeps an area above ε0 and, for `armijo`, the dual rises by a fraction of what its slope promises,
 // or, for `kmt` (Kitagawa, Mérigot & Thibert's test), the relative ℓ2 area error falls by (1 − α/2).
 enum class NewtonLineSearch { armijo, kmt };
@@ -81,6 +81,7 @@ struct OtDef {
     Box box;
     bool free_surface = false;            // true: the fluid does not fill the box; air weight fixed at 0
     bool keep_boundaries = false;         // store cell boundaries in the returned diagram (for pictures)
+    bool edge_midpoints = false;          // fill the diagrams' edge midpoints (what predict_weights needs)
     SolverDef solver;
 };
 
@@ -91,7 +92,7 @@ struct OtProfile {
     double jacobian_ms = 0.0;       // Newton: assembling the pinned area Jacobian (N1)-(N4)
     double factorisation_ms = 0.0;  // Newton: ordering, analysis and numeric factorisation (CG: preconditioner)
     double linear_solve_ms = 0.0;   // Newton: solving J δ = λ − |C| with the factors (CG: the iterations)
-    double line_search_ms = 0.0;    // Newton: trial diagrams and their tests (N6); L-BFGS: all of its evaluations
+    double line_search_ms = 0.0;    // Newton: trial diagrams and their tests (N6), (N9)-(N10); L-BFGS: all of its evaluations
     double diagram_ms = 0.0;        // of the above, the time spent building power diagrams
     double total_ms = 0.0;
     int rejected_steps = 0;         // Newton: line-search trials that were not accepted

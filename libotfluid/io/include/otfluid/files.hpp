@@ -11,7 +11,7 @@
 
 namespace otfluid {
 
-// Limits of read_text_file (docs/output-formats.md, "Limits").
+// Limits of read_text_file (docs/output-formats.md, "Limits on what is read").
 inline constexpr std::uintmax_t max_scene_file_bytes = 16u << 20;   // 16 MiB
 inline constexpr std::uintmax_t max_data_file_bytes = 4ull << 30;   // 4 GiB: a state dump of 10⁷ particles
 
