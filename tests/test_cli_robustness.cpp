@@ -363,10 +363,11 @@ TEST_CASE("a folder that cannot be resumed says why, exits 2 and is left as it w
 TEST_CASE("a dump that its solve does not reproduce (edited, or from another build) resumes with a warning", "[cli][robustness]") {
     const fs::path folder = scratch_folder("edited-dump");
     REQUIRE(run_app(folder, small_run + " --quiet --steps 12 --out run").code == 0);
-    // One weight moved by a few units in its last place: still a converged state, but not the run's.
+    // One weight moved by 10⁻⁹ of itself: still a converged state, but not the run's. (A move of a few units
+    // in the last place can leave every area's bits as they were, and then the solve does reproduce it.)
     const fs::path dump = folder / "run" / "state" / "step_00012.csv";
     otfluid::StateDump edited = otfluid::read_state_dump(dump);
-    edited.state.weights[0] = std::nextafter(std::nextafter(edited.state.weights[0], 1.0), 1.0);
+    edited.state.weights[0] *= 1.0 + 1e-9;
     otfluid::write_state_dump(dump, edited);
     const Outcome resumed = run_app(folder, "--resume run --steps 15 --quiet");
     CHECK(resumed.code == 0);

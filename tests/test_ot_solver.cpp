@@ -529,7 +529,9 @@ TEST_CASE("duplicate sites give a failed status, not an exception or NaN", "[ot]
 }
 
 TEST_CASE("every Newton linear solver reaches 1e-10 on random and clustered sites, with and without air", "[ot][newton]") {
-    for (const NewtonLinearSolver solver : {NewtonLinearSolver::cholmod, NewtonLinearSolver::boomeramg,
+    static_assert(resolved(NewtonLinearSolver::automatic, automatic_cholmod_from - 1) == NewtonLinearSolver::cholesky);
+    static_assert(resolved(NewtonLinearSolver::automatic, automatic_cholmod_from) == NewtonLinearSolver::cholmod);
+    for (const NewtonLinearSolver solver : {NewtonLinearSolver::automatic, NewtonLinearSolver::cholmod, NewtonLinearSolver::boomeramg,
                                             NewtonLinearSolver::cholesky, NewtonLinearSolver::conjugate_gradient}) {
         for (const std::size_t n : {1000, 10000}) {
             for (const bool clustered : {false, true}) {
@@ -562,7 +564,8 @@ TEST_CASE("Newton's weights are bitwise the same with 1 and 2 threads and whatev
         const std::size_t n = 20000;
         const auto sites = test::gaussian_clusters(n, 95);
         const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
-        const OtDef def = make_def(OtMethod::newton, air, 1e-10);
+        OtDef def = make_def(OtMethod::newton, air, 1e-10);
+        def.solver.linear_solver = NewtonLinearSolver::cholmod;   // at this N `auto` would take Eigen's LDLT
         std::vector<std::vector<double>> runs;
         for (const int threads : {1, 2}) {
             set_thread_count(threads);
@@ -580,11 +583,13 @@ TEST_CASE("Newton's weights are bitwise the same with 1 and 2 threads and whatev
 TEST_CASE("an OtSolver kept from solve to solve gives bitwise the results of fresh solves", "[ot][newton]") {
     // Its workspace keeps the diagram builder, the linear solver's analysis and the diagrams' memory.
     OtSolver solver;
+    for (const NewtonLinearSolver linear : {NewtonLinearSolver::automatic, NewtonLinearSolver::cholmod})
     for (const bool air : {false, true, false}) {
         for (const std::size_t n : {6000, 300}) {
             const auto sites = random_sites(n, 97 + n);
             const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
             OtDef def = make_def(OtMethod::newton, air, 1e-9);
+            def.solver.linear_solver = linear;
             def.keep_boundaries = n == 300;
             const OtResult kept = solver.solve(sites, targets, def);
             const OtResult fresh = solve_ot(sites, targets, def);

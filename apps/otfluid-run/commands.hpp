@@ -29,7 +29,7 @@ struct SolveOptions {
     std::string box = "0,0,1,1";
     std::string solver = "newton";
     std::string backend = "cgal";
-    std::string linear_solver = "cholmod";
+    std::string linear_solver = "auto";
     double tolerance = 1e-6;
     int max_evaluations = 500;
     std::string out;                     // "-": standard output

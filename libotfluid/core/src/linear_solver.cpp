@@ -351,9 +351,10 @@ private:
 
 std::unique_ptr<LinearSolver> make_linear_solver(NewtonLinearSolver kind) {
     switch (kind) {
+        case NewtonLinearSolver::automatic:   // resolved by size before it gets here; CHOLMOD if not
+        case NewtonLinearSolver::cholmod: return make_cholmod_solver(FillOrdering::nested_dissection);
         case NewtonLinearSolver::cholesky: return std::make_unique<CholeskySolver>();
         case NewtonLinearSolver::conjugate_gradient: return std::make_unique<ConjugateGradientSolver>();
-        case NewtonLinearSolver::cholmod: return make_cholmod_solver(FillOrdering::nested_dissection);
         case NewtonLinearSolver::boomeramg: return std::make_unique<BoomerAmgSolver>();
     }
     return make_cholmod_solver(FillOrdering::nested_dissection);

@@ -33,7 +33,8 @@ struct NewtonWorkspace {
     NewtonLinearSolver linear_solver_kind = NewtonLinearSolver::cholesky;
     std::unique_ptr<LinearSolver> linear_solver;
 
-    LinearSolver& solver_for(NewtonLinearSolver kind) {
+    LinearSolver& solver_for(NewtonLinearSolver requested, std::size_t n) {
+        const NewtonLinearSolver kind = resolved(requested, n);
         if (!linear_solver || kind != linear_solver_kind) {
             linear_solver = make_linear_solver(kind);
             linear_solver_kind = kind;
@@ -325,7 +326,7 @@ void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std:
 // solve failed (the Jacobian is SPD after pinning, so this means non-finite or degenerate input). An
 // iterative solver may stop at a relative residual of min(1e-4, error) (linear_solver.cpp).
 bool solve_system(const OtProblem& problem, double error, NewtonWorkspace& workspace, OtProfile& profile) {
-    LinearSolver& solver = workspace.solver_for(problem.solver().linear_solver);
+    LinearSolver& solver = workspace.solver_for(problem.solver().linear_solver, problem.size());
     solver.set_geometry(problem.sites);
     const bool solved = solver.factorise(workspace.jacobian, profile) &&
                         solver.solve(workspace.rhs, std::min(1e-4, error), workspace.step, profile);

@@ -40,18 +40,29 @@ constexpr std::string_view kind_of(OtStatus) { return "OT status"; }
 // How a Newton step's linear system J δ = λ − |C| is solved (docs/design.md, "Newton linear solver";
 // measurements in docs/benchmarks.md).
 enum class NewtonLinearSolver {
+    automatic,            // cholesky below automatic_cholmod_from unknowns, cholmod from there (the measured crossover)
     cholesky,             // Eigen's SimplicialLDLT (AMD ordering): exact
     conjugate_gradient,   // Eigen's ConjugateGradient + IncompleteCholesky, residual ≤ min(1e-4, error)
     cholmod,              // CHOLMOD's supernodal Cholesky (nested dissection, OpenBLAS on one thread): exact
     boomeramg,            // Hypre's conjugate gradients with one BoomerAMG V-cycle as preconditioner
 };
-inline constexpr std::array<EnumName<NewtonLinearSolver>, 4> newton_linear_solver_names{
-    {{NewtonLinearSolver::cholesky, "cholesky"},
+inline constexpr std::array<EnumName<NewtonLinearSolver>, 5> newton_linear_solver_names{
+    {{NewtonLinearSolver::automatic, "auto"},
+     {NewtonLinearSolver::cholesky, "cholesky"},
      {NewtonLinearSolver::conjugate_gradient, "conjugate_gradient"},
      {NewtonLinearSolver::cholmod, "cholmod"},
      {NewtonLinearSolver::boomeramg, "boomeramg"}}};
 constexpr std::span<const EnumName<NewtonLinearSolver>> names_of(NewtonLinearSolver) { return newton_linear_solver_names; }
 constexpr std::string_view kind_of(NewtonLinearSolver) { return "Newton linear solver"; }
+// Where `automatic` changes from Eigen's simplicial LDLT to CHOLMOD: LDLT was faster at N = 10³ (the
+// default scene, 12 %) and 10⁴ (0.25 against 0.31 s), CHOLMOD at 10⁵ (3.0 against 3.4 s) and 10⁶ (41
+// against 125 s; docs/benchmarks.md, "Newton linear solvers").
+inline constexpr std::size_t automatic_cholmod_from = 50000;
+// The solver `automatic` stands for at n unknowns; any other kind is itself.
+constexpr NewtonLinearSolver resolved(NewtonLinearSolver kind, std::size_t n) {
+    if (kind != NewtonLinearSolver::automatic) return kind;
+    return n < automatic_cholmod_from ? NewtonLinearSolver::cholesky : NewtonLinearSolver::cholmod;
+}
 
 // How a Newton step is damped (docs/math.md, (N6) and (N9)-(N10); docs/benchmarks.md): halving α until every
 // cell keeps an area above ε0 and, for `armijo`, the dual rises by a fraction of what its slope promises,
@@ -69,7 +80,7 @@ struct SolverDef {
     double tolerance = 1e-4;              // on max_i |area_i − λ_i| / λ_i, fluid cells and the air; what a simulation
                                           // step needs (docs/benchmarks.md, "The tolerance a scene needs")
     int max_evaluations = 500;            // diagrams built, rejected line-search trials included
-    NewtonLinearSolver linear_solver = NewtonLinearSolver::cholmod;
+    NewtonLinearSolver linear_solver = NewtonLinearSolver::automatic;
     NewtonLineSearch line_search = NewtonLineSearch::armijo;
     int lbfgs_memory = 100;               // L-BFGS: number of stored correction pairs (2 N doubles each)
 
