@@ -26,7 +26,8 @@ smoke="$build/smoke"
 rm -rf "$smoke" && mkdir -p "$smoke" && cd "$smoke"
 for preset in $("$app" --list-presets | cut -d' ' -f1); do
   extra=()
-  [[ "$preset" != tank ]] && extra=(--set fluid.0.particles=80)
+  # The hydrostatic presets need whole rows of their lattice: they run at their own size.
+  [[ "$preset" != tank && "$preset" != rayleigh-taylor ]] && extra=(--set fluid.0.particles=80)
   "$app" --preset "$preset" "${extra[@]}" --steps 6 --frame-every 2 --dump-every 3 --image-size 64 --quiet --out "$preset"
 done
 "$app" --preset drop --set fluid.0.particles=80 --steps 6 --solver lbfgs --backend clipper --quiet --out lbfgs
