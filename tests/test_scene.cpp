@@ -418,8 +418,13 @@ TEST_CASE("stability_warning: outside the measured stable region, a warning nami
     // S = ε²ρ|g|/h = 0.1 × 100 = 10: far softer than any run of the maps.
     const std::string soft = stability_warning(preset_scene("drop", std::vector<std::string>{"simulation.epsilon=0.093", "simulation.dt=0.001"}));
     CHECK_THAT(soft, Contains("S = 10.1") && Contains("softness"));
+    // ω dt = 0.0075 / 0.0093 = 0.81: inside the region Newton on CGAL was measured stable in, outside the
+    // smaller one of L-BFGS and the clipper.
+    CHECK(stability_warning(preset_scene("drop", std::vector<std::string>{"simulation.dt=0.0075"})).empty());
+    CHECK_THAT(stability_warning(preset_scene("drop", std::vector<std::string>{"simulation.dt=0.0075", "solver.method=lbfgs"})),
+               Contains("above ω dt = 0.6"));
     // rayleigh-taylor's light fluid is the one with the larger ω dt: named when dt grows.
-    const std::string light = stability_warning(preset_scene("rayleigh-taylor", std::vector<std::string>{"simulation.dt=0.03"}));
+    const std::string light = stability_warning(preset_scene("rayleigh-taylor", std::vector<std::string>{"simulation.dt=0.02"}));
     CHECK_THAT(light, Contains("fluid.1 (\"light\")"));
 }
 

@@ -583,8 +583,11 @@ std::string stability_warning(const SceneDef& scene) {
     // The region measured by `otfluid-validate stability` (docs/validation.md, "Where the methods fail"):
     // drop and dam-break at 300 particles over ω dt in [0.1, 2.2] and S in [0.02, 2], Newton and L-BFGS,
     // CGAL and the clipper. Every run with ω dt ≤ stable_omega_dt and S in [lowest, highest] was stable
-    // (or only showed interior air).
-    constexpr double stable_omega_dt = 1.5;
+    // (or only showed interior air): up to ω dt = 1 with Newton on CGAL; with L-BFGS or the clipper the dam
+    // break's energy grew by 5-12 % at ω dt = 1, S = 0.05, so there up to the grid's 0.6. From ω dt = 1.5
+    // every method grew at the low softnesses.
+    const bool default_solver = scene.solver.method == OtMethod::newton && scene.solver.backend == DiagramBackend::cgal;
+    const double stable_omega_dt = default_solver ? 1.0 : 0.6;
     constexpr double lowest_softness = 0.02;
     constexpr double highest_softness = 2.0;
     for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
