@@ -759,13 +759,10 @@ TEST_CASE("keep_boundaries = false changes nothing but the boundaries", "[diagra
 }
 
 TEST_CASE("edge_midpoints adds the shared edges' midpoints, the same on both backends, and changes nothing else", "[diagram]") {
-    Random random(12);
-    std::vector<Vec2> sites(300);
-    std::vector<double> weights(300);
-    for (std::size_t i = 0; i < sites.size(); ++i) {
-        sites[i] = {random.uniform(0.0, 1.0), random.uniform(0.0, 1.0)};
-        weights[i] = random.uniform(0.2, 0.6) / 300;
-    }
+    const std::vector<Vec2> sites = otfluid::test::random_sites(300, 12);
+    Random random(13);
+    std::vector<double> weights(sites.size());
+    for (double& w : weights) w = random.uniform(0.2, 0.6) / 300;
     for (const bool air : {false, true}) {
         INFO((air ? "air" : "no air"));
         std::vector<PowerDiagram> with_midpoints;
