@@ -237,8 +237,7 @@ private:
                 if (schedule_.draws(k))
                     vtk_steps_.push_back({otfluid::rounded(static_cast<double>(k) * scene_.simulation.dt, 15),
                                           vtk_cells_name(static_cast<long>(vtk_steps_.size()))});
-            otfluid::write_file_atomically(folder_ / run_entry::vtk / run_entry::vtk_series, otfluid::vtk_collection(vtk_steps_));
-            summary_.vtk_files = static_cast<int>(vtk_steps_.size());
+            write_vtk_series();
         }
     }
 
@@ -383,6 +382,11 @@ private:
         const std::string name = vtk_cells_name(static_cast<long>(vtk_steps_.size()));
         otfluid::write_vtk_polydata(folder_ / run_entry::vtk / name, ot.diagram, state.positions, fields);
         vtk_steps_.push_back({otfluid::rounded(state.time, 15), name});
+        write_vtk_series();
+    }
+
+    // cells.pvd listing every VTK file of vtk_steps_.
+    void write_vtk_series() {
         otfluid::write_file_atomically(folder_ / run_entry::vtk / run_entry::vtk_series, otfluid::vtk_collection(vtk_steps_));
         summary_.vtk_files = static_cast<int>(vtk_steps_.size());
     }

@@ -33,6 +33,25 @@ bool holds_run(const fs::path& folder) {
     return exists_no_follow(folder / run_entry::scene) && exists_no_follow(folder / run_entry::metrics);
 }
 
+// The numbered files of a run: frames/frame_00042.png and vtk/cells_00042.vtp, written and found by the
+// same two names.
+struct NumberedName {
+    std::string_view prefix;
+    std::string_view suffix;
+};
+constexpr NumberedName frame_file{"frame_", ".png"};
+constexpr NumberedName vtk_cell_file{"cells_", ".vtp"};
+
+// "prefix00042suffix": index k with at least five digits.
+std::string numbered_name(NumberedName kind, long index) {
+    char digits[24];
+    std::snprintf(digits, sizeof digits, "%05ld", index);
+    std::string name(kind.prefix);
+    name += digits;
+    name += kind.suffix;
+    return name;
+}
+
 // "prefix_00042.suffix" → 42; -1 if the name is not of that form.
 long numbered(std::string_view name, std::string_view prefix, std::string_view suffix) {
     if (name.size() <= prefix.size() + suffix.size() || !name.starts_with(prefix) || !name.ends_with(suffix)) return -1;
@@ -57,17 +76,8 @@ std::vector<std::pair<long, fs::path>> numbered_files(const fs::path& folder, st
 
 }  // namespace
 
-std::string frame_name(long index) {
-    char name[48];
-    std::snprintf(name, sizeof name, "frame_%05ld.png", index);
-    return name;
-}
-
-std::string vtk_cells_name(long index) {
-    char name[48];
-    std::snprintf(name, sizeof name, "cells_%05ld.vtp", index);
-    return name;
-}
+std::string frame_name(long index) { return numbered_name(frame_file, index); }
+std::string vtk_cells_name(long index) { return numbered_name(vtk_cell_file, index); }
 
 bool is_temporary_name(std::string_view name) {
     return name.size() > 1 && name.front() == '.' && name.find(".tmp-") != std::string_view::npos;
@@ -151,11 +161,11 @@ std::vector<std::pair<long, fs::path>> state_dumps(const fs::path& folder) {
 }
 
 std::vector<std::pair<long, fs::path>> frame_files(const fs::path& folder) {
-    return numbered_files(folder / run_entry::frames, "frame_", ".png");
+    return numbered_files(folder / run_entry::frames, frame_file.prefix, frame_file.suffix);
 }
 
 std::vector<std::pair<long, fs::path>> vtk_cell_files(const fs::path& folder) {
-    return numbered_files(folder / run_entry::vtk, "cells_", ".vtp");
+    return numbered_files(folder / run_entry::vtk, vtk_cell_file.prefix, vtk_cell_file.suffix);
 }
 
 }  // namespace otfluid_run
