@@ -112,6 +112,45 @@ double scale_of(const OtProblem& problem, double diagonal) {
     return problem.mean_target / std::sqrt(diagonal);
 }
 
+// The result of a solve from its context: the best point seen and why the search ended. `weights` is what
+// a solve that never evaluated reports.
+OtResult finish(const OtProblem& problem, LbfgsContext& ctx, const Stopwatch& watch, std::vector<double> weights,
+                const std::string& nlopt_outcome) {
+    // What the user can do about a solve that did not converge.
+    const std::string what_to_do = " (raise solver.max_evaluations above " + std::to_string(problem.solver().max_evaluations) +
+                                   ", loosen solver.tolerance, or use solver.method = \"newton\": otfluid-run --solver newton)";
+    OtResult result;
+    result.evaluations = ctx.evaluations;
+    result.profile = ctx.profile;
+    result.profile.line_search_ms = watch.milliseconds();
+    result.start_had_empty_cells = ctx.start_had_empty_cells;
+    result.error_history = std::move(ctx.error_history);
+    if (ctx.best_weights.empty()) {
+        result.status = OtStatus::failed;
+        result.reason = ctx.failure.empty() ? nlopt_outcome : ctx.failure;
+        result.weights = std::move(weights);
+        result.max_relative_area_error = std::numeric_limits<double>::infinity();
+        return result;
+    }
+    result.weights = std::move(ctx.best_weights);
+    result.diagram = std::move(ctx.best_diagram);
+    result.max_relative_area_error = ctx.best_error;
+    if (ctx.converged) {
+        result.status = OtStatus::converged;
+    } else if (!ctx.failure.empty()) {
+        result.status = OtStatus::failed;
+        result.reason = ctx.failure;
+    } else if (ctx.out_of_evaluations || ctx.evaluations >= problem.solver().max_evaluations) {
+        result.status = OtStatus::limit_reached;
+        result.reason = "L-BFGS used its " + count_text(problem.solver().max_evaluations, "diagram evaluation") +
+                        "; best max relative area error " + rounded_text(ctx.best_error) + what_to_do;
+    } else {
+        result.status = OtStatus::stopped_early;
+        result.reason = nlopt_outcome + "; best max relative area error " + rounded_text(ctx.best_error) + what_to_do;
+    }
+    return result;
+}
+
 }  // namespace
 
 OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
@@ -128,17 +167,12 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
     // A start that meets the tolerance is the result, bit for bit: a solve started from its own result
     // returns it (what resuming a run from a state dump relies on), without NLopt's rescaled variables.
     if (const double start_error = problem.error(ctx.start_diagram); start_error <= problem.solver().tolerance) {
-        OtResult result;
-        result.status = OtStatus::converged;
-        result.evaluations = ctx.evaluations;
-        result.profile = ctx.profile;
-        result.profile.line_search_ms = watch.milliseconds();
-        result.start_had_empty_cells = ctx.start_had_empty_cells;
-        result.error_history = {start_error};
-        result.weights = std::move(weights);
-        result.diagram = std::move(ctx.start_diagram);
-        result.max_relative_area_error = start_error;
-        return result;
+        ctx.error_history = {start_error};
+        ctx.best_error = start_error;
+        ctx.best_weights = std::move(weights);
+        ctx.best_diagram = std::move(ctx.start_diagram);
+        ctx.converged = true;
+        return finish(problem, ctx, watch, {}, "");
     }
     // A hidden cell's weight has a gradient but no curvature until the cell reappears, and L-BFGS crawls
     // there: after an impact in drop, 576 evaluations from the predicted start against 173 from equal
@@ -206,39 +240,7 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
     }
     if (restarts > 0) nlopt_outcome += " (after " + count_text(restarts, "restart") + ")";
 
-    // What the user can do about a solve that did not converge.
-    const std::string what_to_do = " (raise solver.max_evaluations above " + std::to_string(problem.solver().max_evaluations) +
-                                   ", loosen solver.tolerance, or use solver.method = \"newton\": otfluid-run --solver newton)";
-    OtResult result;
-    result.evaluations = ctx.evaluations;
-    result.profile = ctx.profile;
-    result.profile.line_search_ms = watch.milliseconds();
-    result.start_had_empty_cells = ctx.start_had_empty_cells;
-    result.error_history = std::move(ctx.error_history);
-    if (ctx.best_weights.empty()) {
-        result.status = OtStatus::failed;
-        result.reason = ctx.failure.empty() ? nlopt_outcome : ctx.failure;
-        result.weights = std::move(weights);
-        result.max_relative_area_error = std::numeric_limits<double>::infinity();
-        return result;
-    }
-    result.weights = std::move(ctx.best_weights);
-    result.diagram = std::move(ctx.best_diagram);
-    result.max_relative_area_error = ctx.best_error;
-    if (ctx.converged) {
-        result.status = OtStatus::converged;
-    } else if (!ctx.failure.empty()) {
-        result.status = OtStatus::failed;
-        result.reason = ctx.failure;
-    } else if (ctx.out_of_evaluations || ctx.evaluations >= problem.solver().max_evaluations) {
-        result.status = OtStatus::limit_reached;
-        result.reason = "L-BFGS used its " + count_text(problem.solver().max_evaluations, "diagram evaluation") +
-                        "; best max relative area error " + rounded_text(ctx.best_error) + what_to_do;
-    } else {
-        result.status = OtStatus::stopped_early;
-        result.reason = nlopt_outcome + "; best max relative area error " + rounded_text(ctx.best_error) + what_to_do;
-    }
-    return result;
+    return finish(problem, ctx, watch, std::move(weights), nlopt_outcome);
 }
 
 }  // namespace otfluid::detail
