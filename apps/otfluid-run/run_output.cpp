@@ -60,17 +60,8 @@ otfluid::InteriorAirReport measure_interior_air(const otfluid::Stepper& stepper)
         }
         return report;
     }
-    const bool has_boundaries = std::any_of(ot.diagram.cells.begin(), ot.diagram.cells.end(),
-                                            [](const otfluid::Cell& cell) { return !cell.boundary.empty(); });
-    if (has_boundaries) return otfluid::interior_air(ot.diagram, state.positions, ot.weights);
-    // The solve kept no boundaries (no frame at this step): the same diagram again, with them.
-    otfluid::DiagramDef def;
-    def.box = stepper.def().box;
-    def.air_weight = 0.0;
-    def.backend = stepper.def().solver.backend;
-    def.keep_boundaries = true;
-    const otfluid::PowerDiagram diagram = otfluid::compute_power_diagram(state.positions, ot.weights, def);
-    return otfluid::interior_air(diagram, state.positions, ot.weights);
+    // A run with output.interior_air keeps every solve's boundaries (SceneRun::keeps_boundaries).
+    return otfluid::interior_air(ot.diagram, state.positions, ot.weights);
 }
 
 std::string duration_text(double ms) {

@@ -39,8 +39,8 @@ struct MetricsRow {
 // The row of the stepper's current state, from the report of the step (or initial solve) that made it.
 MetricsRow measure(const otfluid::Stepper& stepper, const otfluid::StepReport& report, const otfluid::SceneDef& scene);
 
-// The interior air of the stepper's current solve (otfluid/diagnostics.hpp); builds the diagram again with
-// its boundaries when the solve kept none (a run with output.interior_air keeps them at every step). Zero counts and a fluid fraction of 1 without a free surface.
+// The interior air of the stepper's current solve (otfluid/diagnostics.hpp), whose diagram must have kept
+// its boundaries (a run with output.interior_air keeps them at every step). Zero counts and a fluid fraction of 1 without a free surface.
 otfluid::InteriorAirReport measure_interior_air(const otfluid::Stepper& stepper);
 
 // metrics.csv: the header when opened, then one complete, flushed line per append. Throws otfluid::Error.
