@@ -19,11 +19,18 @@ void add_triangle(Moments& m, Vec2 p, Vec2 q) {
     m.second_moment += c * (dot(p, p) + dot(p, q) + dot(q, q)) / 12.0;
 }
 
-// Adds the sector of the circle of radius r about 0 from angle a to angle a + span (G5).
-void add_sector(Moments& m, double r, double a, double span) {
+// (sin b − sin a, cos a − cos b) for b = a + span: the arc's chord turned by −90°, over r. It gives the
+// sector's first moment (G5) and the arc's integrated normal (G8).
+Vec2 arc_turn(double a, double span) {
     const double b = a + span;
+    return Vec2{std::sin(b) - std::sin(a), std::cos(a) - std::cos(b)};
+}
+
+// Adds the sector of the circle of radius r about 0 from angle a to angle a + span (G5); `turn` is
+// arc_turn(a, span).
+void add_sector(Moments& m, double r, double span, Vec2 turn) {
     m.area += 0.5 * r * r * span;
-    m.first_moment += (r * r * r / 3.0) * Vec2{std::sin(b) - std::sin(a), std::cos(a) - std::cos(b)};
+    m.first_moment += (r * r * r / 3.0) * turn;
     m.second_moment += 0.25 * r * r * r * r * span;
 }
 
@@ -182,7 +189,7 @@ void detail::intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 centre, 
     if (crossings.empty()) {
         // No edge meets the circle: the disk lies inside the polygon, or they are disjoint.
         if (contains_origin(u)) {
-            add_sector(m, radius, 0.0, two_pi);
+            add_sector(m, radius, two_pi, arc_turn(0.0, two_pi));
             out.arc_length = two_pi * radius;
             out.boundary.push_back({centre + Vec2{radius, 0.0}, arc_piece});
         }
@@ -227,11 +234,11 @@ void detail::intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 centre, 
         while (next_crossing < c && crossings[next_crossing].entry) ++next_crossing;
         if (s.ends_in_exit && next_crossing < c) {
             const double span = std::max(gap[next_crossing], 0.0);
-            const double a = crossings[next_crossing].angle;
-            add_sector(m, radius, a, span);
+            const Vec2 turn = arc_turn(crossings[next_crossing].angle, span);
+            add_sector(m, radius, span, turn);
             out.arc_length += radius * span;
             // ∫ n ds = r ∫ (cos θ, sin θ) dθ over the arc (G8)
-            out.arc_normal += radius * Vec2{std::sin(a + span) - std::sin(a), std::cos(a) - std::cos(a + span)};
+            out.arc_normal += radius * turn;
             // An arc of zero span (a vertex on the circle) is no piece of the boundary.
             if (span > 0.0) out.boundary.push_back({s.b + centre, arc_piece});
             ++next_crossing;
