@@ -134,14 +134,15 @@ private:
 
 // CHOLMOD's supernodal (or, for small fill, simplicial) Cholesky, through its C API with a view of Eigen's
 // arrays (stype −1: CHOLMOD reads the lower triangle). Ordered by geometric nested dissection from the sites
-// (nested_dissection.hpp), or by AMD or METIS. The symbolic analysis (ordering, elimination tree,
-// supernodes) is kept while the pattern stays the same, and for the geometric ordering the sites too: in a
-// solve's last steps (between the steps of a simulation the sites move). A different pattern is analysed afresh: an AMD ordering kept from an earlier pattern made L
+// (nested_dissection.hpp), or by AMD when it has no geometry. The symbolic analysis (ordering, elimination
+// tree, supernodes) is kept while the pattern stays the same, and for the geometric ordering the sites too:
+// in a solve's last steps (between the steps of a simulation the sites move). A different pattern is
+// analysed afresh: an AMD ordering kept from an earlier pattern made L
 // 15 times denser at N = 10⁵ by the fifth step of a cold solve (docs/benchmarks.md). OpenBLAS runs on one
 // thread: with two its results differ in the last bits, and CHOLMOD's with them (a test checks).
 class CholmodSolver final : public LinearSolver {
 public:
-    explicit CholmodSolver(FillOrdering ordering) : ordering_(ordering) {
+    CholmodSolver() {
         openblas_set_num_threads(1);
         cholmod_start(&common_);
         common_.print = 0;
@@ -168,7 +169,7 @@ public:
         // the same sites (within a solve), so that a kept analysis is the one a fresh solve would make and a
         // run resumed from a dump factorises as the uninterrupted run did.
         const bool geometric =
-            ordering_ == FillOrdering::nested_dissection && points_.size() == static_cast<std::size_t>(jacobian.rows());
+            points_.size() == static_cast<std::size_t>(jacobian.rows());
         const bool same_sites = !geometric || std::equal(points_.begin(), points_.end(), analysed_points_.begin(),
                                                          analysed_points_.end());
         if (!factor_ || !pattern_.same_as(jacobian) || !same_sites) {
@@ -181,7 +182,7 @@ public:
                 common_.method[0].ordering = CHOLMOD_GIVEN;
                 factor_ = cholmod_analyze_p(&a, order.data(), nullptr, 0, &common_);
             } else {
-                common_.method[0].ordering = ordering_ == FillOrdering::metis ? CHOLMOD_METIS : CHOLMOD_AMD;
+                common_.method[0].ordering = CHOLMOD_AMD;
                 factor_ = cholmod_analyze(&a, &common_);
             }
             pattern_.remember(jacobian);
@@ -236,7 +237,6 @@ private:
 
     cholmod_common common_{};
     cholmod_factor* factor_ = nullptr;
-    FillOrdering ordering_;
     PatternMemory pattern_;
     std::vector<Vec2> analysed_points_;   // the sites the kept analysis was ordered by
     std::span<const Vec2> points_;
@@ -352,14 +352,12 @@ private:
 std::unique_ptr<LinearSolver> make_linear_solver(NewtonLinearSolver kind) {
     switch (kind) {
         case NewtonLinearSolver::automatic:   // resolved by size before it gets here; CHOLMOD if not
-        case NewtonLinearSolver::cholmod: return make_cholmod_solver(FillOrdering::nested_dissection);
+        case NewtonLinearSolver::cholmod: return std::make_unique<CholmodSolver>();
         case NewtonLinearSolver::cholesky: return std::make_unique<CholeskySolver>();
         case NewtonLinearSolver::conjugate_gradient: return std::make_unique<ConjugateGradientSolver>();
         case NewtonLinearSolver::boomeramg: return std::make_unique<BoomerAmgSolver>();
     }
-    return make_cholmod_solver(FillOrdering::nested_dissection);
+    return std::make_unique<CholmodSolver>();
 }
-
-std::unique_ptr<LinearSolver> make_cholmod_solver(FillOrdering ordering) { return std::make_unique<CholmodSolver>(ordering); }
 
 }  // namespace otfluid::detail

@@ -38,10 +38,4 @@ public:
 
 std::unique_ptr<LinearSolver> make_linear_solver(NewtonLinearSolver kind);
 
-// CHOLMOD with a chosen fill-reducing ordering, for the benchmarks; NewtonLinearSolver::cholmod is
-// nested_dissection (nested_dissection.hpp), which falls back to AMD without geometry. METIS through
-// CHOLMOD.
-enum class FillOrdering { nested_dissection, amd, metis };
-std::unique_ptr<LinearSolver> make_cholmod_solver(FillOrdering ordering);
-
 }  // namespace otfluid::detail
