@@ -115,9 +115,7 @@ CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight,
         const SharedPiece& piece = result.shared[k];
         if (out > 0 && result.shared[out - 1].neighbour == piece.neighbour) {
             SharedPiece& merged = result.shared[out - 1];
-            const double length = merged.length + piece.length;
-            if (length > 0.0) merged.midpoint = (merged.length / length) * merged.midpoint + (piece.length / length) * piece.midpoint;
-            merged.length = length;
+            merge_shared_piece(merged.length, merged.midpoint, piece.length, piece.midpoint);
         } else {
             result.shared[out++] = piece;
         }

@@ -104,6 +104,14 @@ struct SharedPiece {
     Vec2 midpoint;
 };
 
+// Adds a piece of the same bisector (clipping can split an edge at a vertex of zero length) to a merged
+// edge: the lengths add, the midpoint is their length-weighted mean. Both backends merge by this rule.
+inline void merge_shared_piece(double& length, Vec2& midpoint, double piece_length, Vec2 piece_midpoint) {
+    const double total = length + piece_length;
+    if (total > 0.0) midpoint = (length / total) * midpoint + (piece_length / total) * piece_midpoint;
+    length = total;
+}
+
 // Everything one site contributes to the diagram (the clipper backend).
 struct CellResult {
     Cell cell;

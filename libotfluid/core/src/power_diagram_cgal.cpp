@@ -231,14 +231,14 @@ void CgalDiagramBuilder::Impl::cell_of(int r, Cell& cell, LabelledPolygon& polyg
         int k = row_start[row];
         while (links[static_cast<std::size_t>(k)].j != j) ++k;
         double& slot = shared_length[static_cast<std::size_t>(k)];
-        if (def.edge_midpoints) {
-            Vec2& middle = shared_midpoint[static_cast<std::size_t>(k)];
-            // Pieces of one bisector (split at a vertex of zero length): the length-weighted mean of their midpoints.
-            const double total = (slot == no_shared_edge ? 0.0 : slot) + length;
-            if (slot == no_shared_edge) middle = midpoint;
-            else if (total > 0.0) middle = (slot / total) * middle + (length / total) * midpoint;
+        if (slot == no_shared_edge) {
+            slot = length;
+            if (def.edge_midpoints) shared_midpoint[static_cast<std::size_t>(k)] = midpoint;
+        } else if (def.edge_midpoints) {
+            merge_shared_piece(slot, shared_midpoint[static_cast<std::size_t>(k)], length, midpoint);
+        } else {
+            slot += length;
         }
-        slot = (slot == no_shared_edge ? 0.0 : slot) + length;
     });
 }
 
