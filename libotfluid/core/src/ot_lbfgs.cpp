@@ -93,10 +93,8 @@ double objective(const std::vector<double>& x, std::vector<double>& gradient, vo
 // nothing but the box) the mean of the others stands in, and no d_i is below 10⁻³ of that mean, so that
 // the scaling never amplifies a step by more than ~30.
 std::vector<double> jacobian_diagonal(const OtProblem& problem, const PowerDiagram& diagram, std::span<const double> weights) {
-    const std::size_t n = problem.size();
-    std::vector<double> d(n, 0.0);
-    for (const JacobianEntry& e : area_jacobian(diagram, problem.sites, weights, problem.def->free_surface))
-        if (e.row == e.col) d[static_cast<std::size_t>(e.row)] = e.value;
+    std::vector<double> coupling, d;
+    area_jacobian_parts(diagram, problem.sites, weights, problem.def->free_surface, coupling, d);
     double sum = 0.0;
     std::size_t count = 0;
     for (const double v : d)
@@ -162,8 +160,8 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
     // The starting diagram gives the scaling (T5) and is NLopt's first evaluation.
     ctx.start_diagram = problem.gauged_diagram(weights, ctx.profile);
     ctx.evaluations = 1;
-    ctx.start_had_empty_cells = std::any_of(ctx.start_diagram.cells.begin(), ctx.start_diagram.cells.end(),
-                                            [](const Cell& c) { return c.empty(); });
+    const std::size_t hidden = hidden_cells(ctx.start_diagram);
+    ctx.start_had_empty_cells = hidden > 0;
     // A start that meets the tolerance is the result, bit for bit: a solve started from its own result
     // returns it (what resuming a run from a state dump relies on), without NLopt's rescaled variables.
     if (const double start_error = problem.error(ctx.start_diagram); start_error <= problem.solver().tolerance) {
@@ -178,8 +176,6 @@ OtResult solve_lbfgs(const OtProblem& problem, std::vector<double> weights) {
     // there: after an impact in drop, 576 evaluations from the predicted start against 173 from equal
     // weights at its mean. Equal weights hide no cell (N7); with air at the start's mean, without at 0.
     // A start that hides a few cells (a warm start after a small move) is still worth more than them.
-    const auto hidden = std::count_if(ctx.start_diagram.cells.begin(), ctx.start_diagram.cells.end(),
-                                      [](const Cell& c) { return c.empty(); });
     if (static_cast<double>(hidden) > 0.01 * static_cast<double>(n) && problem.solver().max_evaluations > 1) {
         double mean = 0.0;
         for (const double w : weights) mean += w / static_cast<double>(n);

@@ -161,7 +161,7 @@ double relative_l2_error(const OtProblem& problem, const PowerDiagram& d) {
 
 // Above this many hidden cells at the start, Newton goes straight to the fallbacks (docs/math.md, (N7)): the
 // raising rounds mend a few hidden cells, not the clusters an impact hides.
-constexpr long max_hidden_to_raise = 10;
+constexpr std::size_t max_hidden_to_raise = 10;
 
 // The diagram Newton starts from, with no empty cell (its Jacobian row would vanish): the given weights,
 // else those weights with the empty cells raised (N7, up to three times: raising one cell can empty
@@ -185,8 +185,7 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
         for (const double w : weights) warm_mean += w / static_cast<double>(weights.size());
         // Raising cells one at a time mends a few hidden cells; a cluster of them (an impact) it does not, and
         // the three rounds would cost three diagrams for nothing.
-        const auto hidden = std::count_if(start.diagram.cells.begin(), start.diagram.cells.end(),
-                                          [](const Cell& c) { return c.empty(); });
+        const std::size_t hidden = hidden_cells(start.diagram);
         const int rounds = hidden <= max_hidden_to_raise ? 3 : 0;
         for (int attempt = 0; attempt < rounds && has_empty_cell(start.diagram) && result.evaluations < solver.max_evaluations;
              ++attempt) {
@@ -235,8 +234,7 @@ void fit_fluid_volume(const OtProblem& problem, std::vector<double>& weights, Po
         const double fluid = diagram.fluid_area();
         if (!(volume - fluid > volume_fit_tolerance * volume)) break;
         double slope = 0.0;
-        for (std::size_t i = 0; i < weights.size(); ++i)
-            if (diagram.cells[i].arc_length > 0.0 && weights[i] > 0.0) slope += diagram.cells[i].arc_length / (2.0 * std::sqrt(weights[i]));
+        for (std::size_t i = 0; i < weights.size(); ++i) slope += arc_stiffness(diagram.cells[i].arc_length, weights[i]);
         if (!(slope > 0.0)) break;
         shift += (volume - fluid) / slope;
         for (std::size_t i = 0; i < weights.size(); ++i) weights[i] = base[i] + shift;
@@ -248,7 +246,7 @@ void fit_fluid_volume(const OtProblem& problem, std::vector<double>& weights, Po
 
 // J δ = λ − |C|  (N3) at `weights`, with one weight per air-free group pinned (N4) and each pinned
 // group's mean residual projected out (N5), into workspace.jacobian and workspace.rhs. The entries are
-// those of area_jacobian(), summed in the same order; the matrix is written column by column straight from
+// area_jacobian_parts(), the ones area_jacobian() lists; the matrix is written column by column straight from
 // the diagram's edges, sorted by (i, j): column c gets its rows i < c from the edges (i, c) before its
 // diagonal and its rows j > c from the edges (c, j) after it, already in order (Eigen's setFromTriplets
 // sorting them was half the assembly at N = 10⁶). The predictor (S4) subtracts the first-order area change
@@ -257,24 +255,9 @@ void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std:
                      NewtonWorkspace& workspace, std::span<const double> area_shift = {}) {
     const std::size_t n = problem.size();
     const std::vector<SharedEdge>& edges = diagram.edges;
-    // ∂|C_i|/∂w_j = −ℓ_ij / (2 |y_i − y_j|) (N1), and the diagonal: their negated row sums plus the arcs (N2).
     std::vector<double>& coupling = workspace.coupling;
-    coupling.assign(edges.size(), 0.0);
     std::vector<double>& diagonal = workspace.diagonal;
-    diagonal.assign(n, 0.0);
-    for (std::size_t k = 0; k < edges.size(); ++k) {
-        const SharedEdge& e = edges[k];
-        const double distance = norm(problem.sites[static_cast<std::size_t>(e.j)] - problem.sites[static_cast<std::size_t>(e.i)]);
-        if (!(e.length > 0.0) || !(distance > 0.0)) continue;
-        coupling[k] = -e.length / (2.0 * distance);
-        diagonal[static_cast<std::size_t>(e.i)] -= coupling[k];
-        diagonal[static_cast<std::size_t>(e.j)] -= coupling[k];
-    }
-    if (problem.def->free_surface)
-        for (std::size_t i = 0; i < n; ++i) {
-            const double arc = diagram.cells[i].arc_length;
-            if (arc > 0.0 && weights[i] > 0.0) diagonal[i] += arc / (2.0 * std::sqrt(weights[i]));
-        }
+    area_jacobian_parts(diagram, problem.sites, weights, problem.def->free_surface, coupling, diagonal);
     const std::vector<int> group = cell_groups(n, diagram, coupling);
     const std::vector<int> pins = pinned_sites(diagram, group, problem.def->free_surface);
     std::vector<char> pinned(n, 0);
@@ -368,11 +351,13 @@ Damping damped_step(const OtProblem& problem, double area_floor, NewtonWorkspace
                     PowerDiagram& diagram, double& error, double& alpha, OtResult& result) {
     const Stopwatch watch;
     const std::size_t n = problem.size();
-    const double current_l2 = relative_l2_error(problem, diagram);
     const bool armijo = problem.solver().line_search == NewtonLineSearch::armijo;
-    const double current_dual = problem.dual(diagram, weights);
-    // δ solves J δ = λ − |C| with J positive definite: the slope is positive up to rounding (N9).
-    const double slope = std::max(0.0, directional_derivative(problem, diagram, workspace.step));
+    // Each test reads only its own measures of the current point: KMT's the ℓ2 error, Armijo's the dual and
+    // its slope, where δ solves J δ = λ − |C| with J positive definite, so the slope is positive up to
+    // rounding (N9).
+    const double current_l2 = armijo ? 0.0 : relative_l2_error(problem, diagram);
+    const double current_dual = armijo ? problem.dual(diagram, weights) : 0.0;
+    const double slope = armijo ? std::max(0.0, directional_derivative(problem, diagram, workspace.step)) : 0.0;
     std::vector<double>& trial = workspace.trial;
     trial.resize(n);
     Damping outcome = Damping::no_acceptable_step;

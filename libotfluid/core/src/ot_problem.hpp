@@ -3,6 +3,7 @@
 #pragma once
 
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <span>
 #include <vector>
@@ -52,6 +53,25 @@ OtProblem make_problem(std::span<const Vec2> sites, std::span<const double> targ
 // already in the gauge (mean below rounding, 16 ε max|w_i|) are left as they are, bit for bit: the
 // gauge is idempotent. With air the air weight is 0 and nothing moves.
 void apply_gauge(std::vector<double>& weights, bool free_surface);
+
+// The cells of a diagram that are empty (hidden by their neighbours, or outside every disk).
+inline std::size_t hidden_cells(const PowerDiagram& diagram) {
+    std::size_t count = 0;
+    for (const Cell& c : diagram.cells) count += c.empty();
+    return count;
+}
+
+// How fast a cell's arcs gain area as its weight grows, L_i^arc / (2 r_i) with r_i = sqrt(w_i) (N2); 0
+// without an arc.
+inline double arc_stiffness(double arc_length, double weight) {
+    return arc_length > 0.0 && weight > 0.0 ? arc_length / (2.0 * std::sqrt(weight)) : 0.0;
+}
+
+// The area Jacobian of (N1)-(N2) in two parts: coupling[k] = ∂|C_i|/∂w_j for edge k = (i, j) of the
+// diagram (0 where the edge has no length or its sites coincide), and the diagonal, the negated row sums
+// plus the arcs' term with air. area_jacobian, Newton's assembly and L-BFGS's scaling all read these.
+void area_jacobian_parts(const PowerDiagram& diagram, std::span<const Vec2> sites, std::span<const double> weights,
+                         bool free_surface, std::vector<double>& coupling, std::vector<double>& diagonal);
 
 // What Newton keeps from one solve to the next (ot_newton.cpp): the linear system's storage.
 struct NewtonWorkspace;

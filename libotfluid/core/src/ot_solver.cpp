@@ -223,26 +223,39 @@ DualEvaluation evaluate_dual(std::span<const Vec2> sites, std::span<const double
     return out;
 }
 
-std::vector<JacobianEntry> area_jacobian(const PowerDiagram& diagram, std::span<const Vec2> sites,
-                                         std::span<const double> weights, bool free_surface) {
-    std::vector<double> diagonal(diagram.cells.size(), 0.0);
-    std::vector<JacobianEntry> entries;
-    entries.reserve(2 * diagram.edges.size() + diagram.cells.size());
-    for (const SharedEdge& e : diagram.edges) {
-        const double distance = norm(sites[e.j] - sites[e.i]);
+namespace detail {
+
+void area_jacobian_parts(const PowerDiagram& diagram, std::span<const Vec2> sites, std::span<const double> weights,
+                         bool free_surface, std::vector<double>& coupling, std::vector<double>& diagonal) {
+    coupling.assign(diagram.edges.size(), 0.0);
+    diagonal.assign(diagram.cells.size(), 0.0);
+    for (std::size_t k = 0; k < diagram.edges.size(); ++k) {
+        const SharedEdge& e = diagram.edges[k];
+        const double distance = norm(sites[static_cast<std::size_t>(e.j)] - sites[static_cast<std::size_t>(e.i)]);
         if (!(e.length > 0.0) || !(distance > 0.0)) continue;
         // ∂|C_i|/∂w_j = −ℓ_ij / (2 |y_i − y_j|)   (N1)
-        const double value = -e.length / (2.0 * distance);
-        entries.push_back({e.i, e.j, value});
-        entries.push_back({e.j, e.i, value});
-        diagonal[e.i] -= value;
-        diagonal[e.j] -= value;
+        coupling[k] = -e.length / (2.0 * distance);
+        diagonal[static_cast<std::size_t>(e.i)] -= coupling[k];
+        diagonal[static_cast<std::size_t>(e.j)] -= coupling[k];
     }
     if (free_surface)
-        for (std::size_t i = 0; i < diagram.cells.size(); ++i) {
-            // The arc of cell i moves outward as its radius r_i = sqrt(w_i) grows: L_i^arc / (2 r_i)   (N2)
-            const double arc = diagram.cells[i].arc_length;
-            if (arc > 0.0 && weights[i] > 0.0) diagonal[i] += arc / (2.0 * std::sqrt(weights[i]));
+        for (std::size_t i = 0; i < diagram.cells.size(); ++i)
+            diagonal[i] += arc_stiffness(diagram.cells[i].arc_length, weights[i]);
+}
+
+}  // namespace detail
+
+std::vector<JacobianEntry> area_jacobian(const PowerDiagram& diagram, std::span<const Vec2> sites,
+                                         std::span<const double> weights, bool free_surface) {
+    std::vector<double> coupling, diagonal;
+    detail::area_jacobian_parts(diagram, sites, weights, free_surface, coupling, diagonal);
+    std::vector<JacobianEntry> entries;
+    entries.reserve(2 * diagram.edges.size() + diagram.cells.size());
+    for (std::size_t k = 0; k < coupling.size(); ++k)
+        if (coupling[k] != 0.0) {
+            const SharedEdge& e = diagram.edges[k];
+            entries.push_back({e.i, e.j, coupling[k]});
+            entries.push_back({e.j, e.i, coupling[k]});
         }
     for (std::size_t i = 0; i < diagonal.size(); ++i)
         entries.push_back({static_cast<int>(i), static_cast<int>(i), diagonal[i]});
