@@ -12,33 +12,29 @@ void reset_to_box(LabelledPolygon& polygon, const Box& box) {
     polygon.labels.assign(4, box_edge);
 }
 
-void clip_by_bisector(LabelledPolygon& polygon, LabelledPolygon& scratch, Vec2 site_i, double weight_i, Vec2 site_j,
-                      double weight_j, int j) {
+namespace {
+
+// Keeps the part of `polygon` where excess(x) ≤ 0 (Sutherland–Hodgman); the edge the cut adds is labelled
+// `new_label`. Polygons of fewer than 3 vertices are left as they are; a cut leaving fewer is emptied.
+template <class Excess>
+void clip_half_plane(LabelledPolygon& polygon, LabelledPolygon& scratch, Excess excess_of, int new_label) {
     const std::size_t n = polygon.vertices.size();
     if (n < 3) return;
-    const Vec2 d = site_j - site_i;
-    const double offset = squared_norm(d) + (weight_i - weight_j);
-    // Coordinates relative to site i keep the power difference accurate for sites far from the origin.
-    auto power_excess = [&](Vec2 x) { return 2.0 * dot(x - site_i, d) - offset; };
-
     bool any_outside = false;
     bool any_inside = false;
     thread_local std::vector<double> excess;
     excess.resize(n);
     for (std::size_t k = 0; k < n; ++k) {
-        excess[k] = power_excess(polygon.vertices[k]);
+        excess[k] = excess_of(polygon.vertices[k]);
         if (excess[k] > 0.0) any_outside = true;
         else any_inside = true;
     }
     if (!any_outside) return;
     if (!any_inside) {
-        polygon.vertices.clear();
-        polygon.labels.clear();
+        polygon.clear();
         return;
     }
-
-    scratch.vertices.clear();
-    scratch.labels.clear();
+    scratch.clear();
     for (std::size_t k = 0; k < n; ++k) {
         const std::size_t next = (k + 1) % n;
         const Vec2 a = polygon.vertices[k];
@@ -50,7 +46,7 @@ void clip_by_bisector(LabelledPolygon& polygon, LabelledPolygon& scratch, Vec2 s
             scratch.labels.push_back(polygon.labels[k]);
             if (fb > 0.0) {
                 scratch.vertices.push_back(a + (fa / (fa - fb)) * (b - a));
-                scratch.labels.push_back(j);
+                scratch.labels.push_back(new_label);
             }
         } else if (fb <= 0.0) {
             scratch.vertices.push_back(a + (fa / (fa - fb)) * (b - a));
@@ -58,46 +54,25 @@ void clip_by_bisector(LabelledPolygon& polygon, LabelledPolygon& scratch, Vec2 s
         }
     }
     std::swap(polygon, scratch);
-    if (polygon.vertices.size() < 3) {
-        polygon.vertices.clear();
-        polygon.labels.clear();
-    }
+    if (polygon.vertices.size() < 3) polygon.clear();
+}
+
+}  // namespace
+
+void clip_by_bisector(LabelledPolygon& polygon, LabelledPolygon& scratch, Vec2 site_i, double weight_i, Vec2 site_j,
+                      double weight_j, int j) {
+    const Vec2 d = site_j - site_i;
+    const double offset = squared_norm(d) + (weight_i - weight_j);
+    // Coordinates relative to site i keep the power difference accurate for sites far from the origin.
+    clip_half_plane(polygon, scratch, [&](Vec2 x) { return 2.0 * dot(x - site_i, d) - offset; }, j);
 }
 
 void clip_to_box(LabelledPolygon& polygon, LabelledPolygon& scratch, const Box& box) {
-    // One side at a time: excess(x) > 0 outside that side; Sutherland–Hodgman as in clip_by_bisector.
-    const auto clip_side = [&](auto excess) {
-        const std::size_t n = polygon.vertices.size();
-        if (n < 3) return;
-        bool any_outside = false;
-        for (const Vec2& v : polygon.vertices) any_outside = any_outside || excess(v) > 0.0;
-        if (!any_outside) return;
-        scratch.clear();
-        for (std::size_t k = 0; k < n; ++k) {
-            const std::size_t next = (k + 1) % n;
-            const Vec2 a = polygon.vertices[k];
-            const Vec2 b = polygon.vertices[next];
-            const double fa = excess(a);
-            const double fb = excess(b);
-            if (fa <= 0.0) {
-                scratch.vertices.push_back(a);
-                scratch.labels.push_back(polygon.labels[k]);
-                if (fb > 0.0) {
-                    scratch.vertices.push_back(a + (fa / (fa - fb)) * (b - a));
-                    scratch.labels.push_back(box_edge);
-                }
-            } else if (fb <= 0.0) {
-                scratch.vertices.push_back(a + (fa / (fa - fb)) * (b - a));
-                scratch.labels.push_back(polygon.labels[k]);
-            }
-        }
-        std::swap(polygon, scratch);
-        if (polygon.vertices.size() < 3) polygon.clear();
-    };
-    clip_side([&](Vec2 x) { return box.min.x - x.x; });
-    clip_side([&](Vec2 x) { return x.x - box.max.x; });
-    clip_side([&](Vec2 x) { return box.min.y - x.y; });
-    clip_side([&](Vec2 x) { return x.y - box.max.y; });
+    // One side at a time: excess(x) > 0 outside that side.
+    clip_half_plane(polygon, scratch, [&](Vec2 x) { return box.min.x - x.x; }, box_edge);
+    clip_half_plane(polygon, scratch, [&](Vec2 x) { return x.x - box.max.x; }, box_edge);
+    clip_half_plane(polygon, scratch, [&](Vec2 x) { return box.min.y - x.y; }, box_edge);
+    clip_half_plane(polygon, scratch, [&](Vec2 x) { return x.y - box.max.y; }, box_edge);
 }
 
 CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight, std::optional<double> air_weight,
