@@ -125,6 +125,21 @@ MetricsFile::MetricsFile(const std::filesystem::path& file, std::uintmax_t keep_
     if (!out_) throw otfluid::Error("cannot write " + file_.string());
 }
 
+namespace {
+
+// The comma-separated cells of one metrics.csv line (no quoting: the file has none).
+std::vector<std::string_view> comma_separated(std::string_view line) {
+    std::vector<std::string_view> cells;
+    for (std::size_t from = 0;;) {
+        const std::size_t comma = line.find(',', from);
+        cells.push_back(line.substr(from, comma == std::string_view::npos ? std::string_view::npos : comma - from));
+        if (comma == std::string_view::npos) return cells;
+        from = comma + 1;
+    }
+}
+
+}  // namespace
+
 MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_step, bool interior_air) {
     const std::string text = otfluid::read_text_file(file, "metrics file", otfluid::max_data_file_bytes);
     const std::string name = file.string();
@@ -132,13 +147,7 @@ MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_s
     const std::string expected = columns + "\n";
     if (text.compare(0, expected.size(), expected) != 0)
         throw otfluid::Error(name + ":1: not the header this version of otfluid writes for this scene (" + columns + ")");
-    std::vector<std::string> header;
-    for (std::size_t from = 0;;) {
-        const std::size_t comma = columns.find(',', from);
-        header.push_back(columns.substr(from, comma == std::string::npos ? std::string::npos : comma - from));
-        if (comma == std::string::npos) break;
-        from = comma + 1;
-    }
+    const std::vector<std::string_view> header = comma_separated(columns);
     const auto at = [&](std::string_view column) {
         return static_cast<std::size_t>(std::find(header.begin(), header.end(), column) - header.begin());
     };
@@ -151,13 +160,7 @@ MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_s
         if (end == std::string::npos) break;   // a last line cut short by a killed run
         const std::string_view row_text(text.data() + begin, end - begin);
         const std::string where = name + ":" + std::to_string(line) + ": ";
-        std::vector<std::string_view> cells;
-        for (std::size_t from = 0;;) {
-            const std::size_t comma = row_text.find(',', from);
-            cells.push_back(row_text.substr(from, comma == std::string_view::npos ? std::string_view::npos : comma - from));
-            if (comma == std::string_view::npos) break;
-            from = comma + 1;
-        }
+        const std::vector<std::string_view> cells = comma_separated(row_text);
         if (cells.size() != header.size())
             throw otfluid::Error(where + "expected " + std::to_string(header.size()) + " cells, found " +
                                  std::to_string(cells.size()));
@@ -229,13 +232,7 @@ void RunSummary::count(const MetricsRow& row) {
     t.walls_ms += row.profile.walls_ms;
     t.predict_ms += row.profile.predict_ms;
     t.output_ms += row.output_ms;
-    const otfluid::OtProfile& p = row.profile.solve;
-    t.solve.start_ms += p.start_ms;
-    t.solve.jacobian_ms += p.jacobian_ms;
-    t.solve.factorisation_ms += p.factorisation_ms;
-    t.solve.linear_solve_ms += p.linear_solve_ms;
-    t.solve.line_search_ms += p.line_search_ms;
-    t.solve.diagram_ms += p.diagram_ms;
+    t.solve += row.profile.solve;
 }
 
 void MetricsFile::append(const MetricsRow& row) {
