@@ -71,7 +71,7 @@ otfluid::SceneDef resumed_scene(const fs::path& folder, const std::vector<std::s
             throw Error(named + ": " + name + " is not a " + (folder_entry ? "folder" : "regular file") +
                         " (a symbolic link?): not a run otfluid-run wrote");
     }
-    if (!fs::exists(folder / run_entry::scene) || !fs::exists(folder / run_entry::metrics))
+    if (!holds_run(folder))
         throw Error(named + " holds no run to resume (no scene.toml or no metrics.csv)");
     return otfluid::load_scene(folder / run_entry::scene, overrides);
 }

@@ -26,12 +26,13 @@ bool exists_no_follow(const fs::path& path) {
     return fs::exists(fs::symlink_status(path, error));
 }
 
-// A folder another run wrote: it has that run's scene.toml and metrics.csv, the first two files every run
-// writes. (A summary.json alone is no run: `solve --json summary.json` writes one, and a second solve
-// beside it was refused as "inside the folder of a run".)
+}  // namespace
+
 bool holds_run(const fs::path& folder) {
     return exists_no_follow(folder / run_entry::scene) && exists_no_follow(folder / run_entry::metrics);
 }
+
+namespace {
 
 // The numbered files of a run: frames/frame_00042.png and vtk/cells_00042.vtp, written and found by the
 // same two names.
@@ -131,8 +132,8 @@ std::vector<std::string> check_run_folder(const fs::path& folder, std::string_vi
     if (!fs::exists(link)) return found;
     for (const char* name : run_entry::all)
         if (exists_no_follow(folder / name)) found.emplace_back(name);
-    for (fs::directory_iterator entry(folder, error), end; !error && entry != end; entry.increment(error))
-        if (is_temporary_name(entry->path().filename().string())) found.push_back(entry->path().filename().string());
+    for (const fs::path& file : temporary_files(folder))
+        if (file.parent_path() == folder) found.push_back(file.filename().string());
     return found;
 }
 

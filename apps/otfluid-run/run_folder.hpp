@@ -31,6 +31,11 @@ inline constexpr const char* all[] = {frames, state, metrics, gif, scene, summar
 // otfluid::Error.
 std::vector<std::string> check_run_folder(const std::filesystem::path& folder, std::string_view flag);
 
+// Whether a folder holds a run another otfluid-run wrote: its scene.toml and metrics.csv, the first two
+// files every run writes (symbolic links not followed). A summary.json alone is no run: `solve --json
+// summary.json` writes one, and a second solve beside it must not be refused.
+bool holds_run(const std::filesystem::path& folder);
+
 // The nearest folder above `path` that holds a run (its scene.toml and metrics.csv, or its summary.json),
 // if any: no output goes inside another run's folder, where it would be taken for part of that run (or
 // replace one of its files) and be removed by its --overwrite.
