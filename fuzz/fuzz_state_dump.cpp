@@ -13,11 +13,8 @@
 namespace {
 
 bool same(const otfluid::StateDump& a, const otfluid::StateDump& b) {
-    const otfluid::State& s = a.state;
-    const otfluid::State& t = b.state;
-    return s.positions == t.positions && s.velocities == t.velocities && s.fluid == t.fluid && s.weights == t.weights &&
-           s.step == t.step && s.time == t.time && a.areas == b.areas && a.centroids == b.centroids &&
-           a.target_areas == b.target_areas && a.free_surface == b.free_surface;
+    return a.state == b.state && a.areas == b.areas && a.centroids == b.centroids && a.target_areas == b.target_areas &&
+           a.free_surface == b.free_surface;
 }
 
 }  // namespace

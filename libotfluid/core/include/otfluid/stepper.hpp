@@ -76,6 +76,8 @@ struct State {
                                           // set to `weights` by the initial solve when there is none
     long step = 0;
     double time = 0.0;
+
+    friend bool operator==(const State&, const State&) = default;
 };
 
 // Every field of State with its name in a dump: v(column, field) for a per-particle vector of numbers,
