@@ -107,7 +107,7 @@ void case_rayleigh_taylor(const CaseOptions& options) {
     Table series({"series", "columns", "softness", "time", "amplitude", "kinetic", "kinetic_mode"});
     for (const Run& run : runs) {
         const double h = 1.0 / run.columns;
-        const double epsilon = std::sqrt(run.softness * h / (rho_heavy * g));
+        const double epsilon = epsilon_for(run.softness, h, rho_heavy, g);
         const double dt = 0.25 * epsilon;  // ω dt = 0.25 for the light fluid
         otfluid::SceneDef scene = otfluid::parse_scene(scene_text(run.columns, epsilon, dt, a0), "rayleigh-taylor");
         apply(run.solve, scene);
