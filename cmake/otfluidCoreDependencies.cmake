@@ -6,12 +6,18 @@ otfluid_find_dependency(CGAL 5.5)
 otfluid_find_dependency(Eigen3 3.3 NO_MODULE)
 otfluid_find_dependency(NLopt 2.7 CONFIG)
 otfluid_find_dependency(Threads)
-# Newton's linear solvers: CHOLMOD (with OpenBLAS) and Hypre's BoomerAMG. Debian ships no CMake package for
-# either: the find modules beside this file (cmake/ in the source tree, installed beside the package config).
+# Newton's optional linear solvers, only those built in (OTFLUID_WITH_CHOLMOD, OTFLUID_WITH_HYPRE: decided in
+# otfluidDependencies.cmake for the build, recorded in the package config for consumers): CHOLMOD (with
+# OpenBLAS and METIS) and Hypre's BoomerAMG (with MPI). Debian ships no CMake package for either: the find
+# modules beside this file (cmake/ in the source tree, installed beside the package config when needed).
 set(_otfluid_saved_module_path "${CMAKE_MODULE_PATH}")
 list(PREPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_LIST_DIR}")
-otfluid_find_dependency(CHOLMOD)
-otfluid_find_dependency(HYPRE)
+if(OTFLUID_WITH_CHOLMOD)
+  otfluid_find_dependency(CHOLMOD)
+endif()
+if(OTFLUID_WITH_HYPRE)
+  otfluid_find_dependency(HYPRE)
+endif()
 set(CMAKE_MODULE_PATH "${_otfluid_saved_module_path}")
 unset(_otfluid_saved_module_path)
 if(OTFLUID_USE_OPENMP)

@@ -1,5 +1,6 @@
 # libotfluid: two static libraries, layer on layer, and the umbrella target that links both.
-#   otfluid::core  geometry -> power diagram -> OT solver -> stepper   (CGAL, Eigen, NLopt, OpenMP)
+#   otfluid::core  geometry -> power diagram -> OT solver -> stepper   (CGAL, Eigen, NLopt, OpenMP; optional:
+#                  CHOLMOD + OpenBLAS, Hypre + MPI)
 #   otfluid::io    scenes, CSV, state dumps, pictures                  (toml++, libpng, giflib; needs core)
 #   otfluid::otfluid = core + io
 # Public headers carry no dependency's type; the dependencies are PRIVATE and CGAL is compiled in one
@@ -31,9 +32,14 @@ configure_package_config_file("${PROJECT_SOURCE_DIR}/cmake/otfluidConfig.cmake.i
   "${CMAKE_CURRENT_BINARY_DIR}/otfluidConfig.cmake" INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/otfluid)
 write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/otfluidConfigVersion.cmake"
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
-install(FILES "${CMAKE_CURRENT_BINARY_DIR}/otfluidConfig.cmake" "${CMAKE_CURRENT_BINARY_DIR}/otfluidConfigVersion.cmake"
-              "${PROJECT_SOURCE_DIR}/cmake/otfluidCoreDependencies.cmake"
-              "${PROJECT_SOURCE_DIR}/cmake/otfluidIoDependencies.cmake"
-              "${PROJECT_SOURCE_DIR}/cmake/FindCHOLMOD.cmake"
-              "${PROJECT_SOURCE_DIR}/cmake/FindHYPRE.cmake"
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/otfluid)
+# The find modules of the optional solvers go only with a build that has them.
+set(package_files "${CMAKE_CURRENT_BINARY_DIR}/otfluidConfig.cmake" "${CMAKE_CURRENT_BINARY_DIR}/otfluidConfigVersion.cmake"
+                  "${PROJECT_SOURCE_DIR}/cmake/otfluidCoreDependencies.cmake"
+                  "${PROJECT_SOURCE_DIR}/cmake/otfluidIoDependencies.cmake")
+if(OTFLUID_WITH_CHOLMOD)
+  list(APPEND package_files "${PROJECT_SOURCE_DIR}/cmake/FindCHOLMOD.cmake")
+endif()
+if(OTFLUID_WITH_HYPRE)
+  list(APPEND package_files "${PROJECT_SOURCE_DIR}/cmake/FindHYPRE.cmake")
+endif()
+install(FILES ${package_files} DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/otfluid)

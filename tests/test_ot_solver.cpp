@@ -530,9 +530,11 @@ TEST_CASE("duplicate sites give a failed status, not an exception or NaN", "[ot]
 
 TEST_CASE("every Newton linear solver reaches 1e-10 on random and clustered sites, with and without air", "[ot][newton]") {
     static_assert(resolved(NewtonLinearSolver::automatic, automatic_cholmod_from - 1) == NewtonLinearSolver::cholesky);
-    static_assert(resolved(NewtonLinearSolver::automatic, automatic_cholmod_from) == NewtonLinearSolver::cholmod);
+    static_assert(resolved(NewtonLinearSolver::automatic, automatic_cholmod_from) ==
+                  (build_has_cholmod ? NewtonLinearSolver::cholmod : NewtonLinearSolver::cholesky));
     for (const NewtonLinearSolver solver : {NewtonLinearSolver::automatic, NewtonLinearSolver::cholmod, NewtonLinearSolver::boomeramg,
                                             NewtonLinearSolver::cholesky, NewtonLinearSolver::conjugate_gradient}) {
+        if (!built_in(solver)) continue;   // the next test checks that it is refused
         for (const std::size_t n : {1000, 10000}) {
             for (const bool clustered : {false, true}) {
                 for (const bool air : {false, true}) {
@@ -553,23 +555,51 @@ TEST_CASE("every Newton linear solver reaches 1e-10 on random and clustered site
     }
 }
 
+TEST_CASE("a linear solver the build lacks is refused with the option it needs, and auto runs without it", "[ot][newton]") {
+    const std::size_t n = 300;
+    const auto sites = random_sites(n, 83);
+    const auto targets = uniform_targets(n, 1.0);
+    for (const NewtonLinearSolver solver : {NewtonLinearSolver::cholmod, NewtonLinearSolver::boomeramg}) {
+        INFO(to_string(solver));
+        OtDef def = make_def(OtMethod::newton, false, 1e-10);
+        def.solver.linear_solver = solver;
+        if (built_in(solver)) {
+            CHECK(not_built_in_reason(solver).empty());
+            CHECK(solve_ot(sites, targets, def).converged());
+        } else {
+            CHECK_THROWS_WITH(solve_ot(sites, targets, def),
+                              Catch::Matchers::Contains("linear_solver \"" + std::string(to_string(solver)) + "\"") &&
+                                  Catch::Matchers::Contains(solver == NewtonLinearSolver::cholmod ? "OTFLUID_WITH_CHOLMOD=OFF"
+                                                                                                  : "OTFLUID_WITH_HYPRE=OFF"));
+        }
+    }
+    // `auto` above the crossover: CHOLMOD where built in, else LDLT; either converges.
+    CHECK(built_in(resolved(NewtonLinearSolver::automatic, automatic_cholmod_from)));
+}
+
+#if OTFLUID_WITH_CHOLMOD
 // OpenBLAS, which CHOLMOD's supernodal factorisation calls (the tests link it through otfluid).
 extern "C" void openblas_set_num_threads(int count);
+#endif
 
 TEST_CASE("Newton's weights are bitwise the same with 1 and 2 threads and whatever OpenBLAS was set to", "[ot][newton]") {
     // Large enough for the parallel diagram loops (4096 cells) and for CHOLMOD's supernodal factorisation,
     // whose dense blocks go to OpenBLAS: with two BLAS threads they come out different in the last bits.
+    // Without CHOLMOD in the build, LDLT's (and the diagrams') results.
     const int saved = thread_count();
     for (const bool air : {false, true}) {
         const std::size_t n = 20000;
         const auto sites = test::gaussian_clusters(n, 95);
         const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
         OtDef def = make_def(OtMethod::newton, air, 1e-10);
-        def.solver.linear_solver = NewtonLinearSolver::cholmod;   // at this N `auto` would take Eigen's LDLT
+        // At this N `auto` would take Eigen's LDLT.
+        def.solver.linear_solver = build_has_cholmod ? NewtonLinearSolver::cholmod : NewtonLinearSolver::cholesky;
         std::vector<std::vector<double>> runs;
         for (const int threads : {1, 2}) {
             set_thread_count(threads);
+#if OTFLUID_WITH_CHOLMOD
             openblas_set_num_threads(threads);
+#endif
             const OtResult r = solve_ot(sites, targets, def);
             REQUIRE(r.converged());
             runs.push_back(r.weights);
@@ -585,6 +615,7 @@ TEST_CASE("an OtSolver kept from solve to solve gives bitwise the results of fre
     OtSolver solver;
     for (const NewtonLinearSolver linear : {NewtonLinearSolver::automatic, NewtonLinearSolver::cholmod})
     for (const bool air : {false, true, false}) {
+        if (!built_in(linear)) continue;
         for (const std::size_t n : {6000, 300}) {
             const auto sites = random_sites(n, 97 + n);
             const auto targets = uniform_targets(n, air ? 0.5 : 1.0);

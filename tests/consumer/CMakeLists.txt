@@ -1,7 +1,7 @@
 # A minimal project that uses an installed otfluid the way a user would: find_package in config mode and
 # link the exported targets. Built and run by run_consumer_test.cmake (the install_and_find_package test),
 # once with the whole package and once with -DCONSUMER_COMPONENTS=core, which must not need (nor look for)
-# the io library's dependencies.
+# the io library's dependencies, nor an optional solver's that the install was built without.
 cmake_minimum_required(VERSION 3.20)
 project(otfluid_consumer LANGUAGES CXX)
 
@@ -13,6 +13,15 @@ if(CONSUMER_COMPONENTS)
       message(FATAL_ERROR "find_package(otfluid COMPONENTS core) defined ${io_dependency}: the core must not need it")
     endif()
   endforeach()
+  # Nor the optional solvers' packages, unless this otfluid was built with them.
+  foreach(optional IN ITEMS CHOLMOD HYPRE)
+    if(NOT OTFLUID_WITH_${optional} AND TARGET ${optional}::${optional})
+      message(FATAL_ERROR "otfluid was built without ${optional}, but find_package(otfluid) defined ${optional}::${optional}")
+    endif()
+  endforeach()
+  if(NOT OTFLUID_WITH_HYPRE AND TARGET MPI::MPI_CXX)
+    message(FATAL_ERROR "otfluid was built without Hypre, but find_package(otfluid) looked for MPI")
+  endif()
   add_executable(consumer main_core.cpp)
   target_link_libraries(consumer PRIVATE otfluid::core)
 else()

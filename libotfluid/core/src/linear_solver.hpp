@@ -2,11 +2,17 @@
 // (N1)-(N4), symmetric positive definite. One object per OtSolver workspace, so that an implementation can
 // keep what it learnt (the analysis of the sparsity pattern, a preconditioner's set-up) from one system to
 // the next. docs/design.md, "Newton linear solver"; measurements in docs/benchmarks.md.
+// Eigen's two (cholesky, conjugate_gradient) are in linear_solver.cpp, which also holds make_linear_solver,
+// the one place that maps a NewtonLinearSolver to its implementation; each optional one is in its own file,
+// compiled only when its CMake option is on: linear_solver_cholmod.cpp (OTFLUID_WITH_CHOLMOD) and
+// linear_solver_boomeramg.cpp (OTFLUID_WITH_HYPRE).
 #pragma once
 
 #include <Eigen/SparseCore>
+#include <algorithm>
 #include <memory>
 #include <span>
+#include <vector>
 
 #include "otfluid/ot_solver.hpp"
 
@@ -36,6 +42,31 @@ public:
     virtual void release() {}
 };
 
+// The implementation of `kind` (automatic must have been resolved); throws otfluid::Error for a solver this
+// build lacks (not_built_in_reason).
 std::unique_ptr<LinearSolver> make_linear_solver(NewtonLinearSolver kind);
+
+// The optional implementations, defined only in a build that has them (build_config.hpp).
+std::unique_ptr<LinearSolver> make_cholmod_solver();
+std::unique_ptr<LinearSolver> make_boomeramg_solver();
+
+// The pattern of the last matrix analysed, to tell when a new one has the same.
+class PatternMemory {
+public:
+    bool same_as(const SparseMatrix& a) const {
+        return static_cast<Eigen::Index>(outer_.size()) == a.cols() + 1 &&
+               static_cast<Eigen::Index>(inner_.size()) == a.nonZeros() &&
+               std::equal(outer_.begin(), outer_.end(), a.outerIndexPtr()) &&
+               std::equal(inner_.begin(), inner_.end(), a.innerIndexPtr());
+    }
+    void remember(const SparseMatrix& a) {
+        outer_.assign(a.outerIndexPtr(), a.outerIndexPtr() + a.cols() + 1);
+        inner_.assign(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros());
+    }
+
+private:
+    std::vector<int> outer_;
+    std::vector<int> inner_;
+};
 
 }  // namespace otfluid::detail

@@ -85,6 +85,8 @@ OtProblem make_problem(std::span<const Vec2> sites, std::span<const double> targ
         throw Error("OT solve: max_evaluations " + std::to_string(def.solver.max_evaluations) + " must be at least 1");
     if (def.solver.lbfgs_memory < 1)
         throw Error("OT solve: lbfgs_memory " + std::to_string(def.solver.lbfgs_memory) + " must be at least 1");
+    if (const std::string missing = not_built_in_reason(def.solver.linear_solver); !missing.empty())
+        throw Error("OT solve: linear_solver \"" + std::string(to_string(def.solver.linear_solver)) + "\": " + missing);
 
     OtProblem p;
     p.sites = sites;

@@ -42,6 +42,7 @@ struct NotEmpty {};
 // checked against it too, in scene.cpp).
 struct ParticleCount {};
 struct Expressions {};  // a velocity's two components parse and evaluate (muparser)
+struct BuiltIn {};      // a linear solver this build of otfluid has (ot_solver.hpp, built_in)
 
 inline std::string limit_text(NoLimit) { return ""; }
 inline std::string limit_text(Finite) { return "finite"; }
@@ -58,6 +59,7 @@ inline std::string limit_text(ParticleCount) {
     return "1 … " + std::to_string(SceneLimits::max_particles) + ", all fluids together";
 }
 inline std::string limit_text(Expressions) { return "numbers or expressions in x, y"; }
+inline std::string limit_text(BuiltIn) { return ""; }   // the key list shows the choices instead
 
 template <class T>
 std::string violation(const T&, NoLimit) { return {}; }
@@ -99,6 +101,7 @@ std::string violation(T v, ParticleCount) {
     return static_cast<long long>(v) > SceneLimits::max_particles ? too_many_particles(v) : "";
 }
 inline std::string violation(const VelocityDef& v, Expressions) { return velocity_error(v); }
+inline std::string violation(NewtonLinearSolver v, BuiltIn) { return not_built_in_reason(v); }
 
 // ---- Values as TOML text (the writer, messages, the key list's defaults and types).
 
@@ -163,7 +166,7 @@ void visit_fields(Def& d, Visitor&& v) {
     v("backend", d.backend, NoLimit{});
     v("tolerance", d.tolerance, Positive{});
     v("max_evaluations", d.max_evaluations, AtLeast{1});
-    v("linear_solver", d.linear_solver, NoLimit{});
+    v("linear_solver", d.linear_solver, BuiltIn{});
     v("line_search", d.line_search, NoLimit{});
     v("lbfgs_memory", d.lbfgs_memory, IntegerRange{1, 1000});
 }

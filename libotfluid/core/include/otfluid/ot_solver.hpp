@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "otfluid/build_config.hpp"
 #include "otfluid/names.hpp"
 #include "otfluid/power_diagram.hpp"
 
@@ -40,11 +41,13 @@ constexpr std::string_view kind_of(OtStatus) { return "OT status"; }
 // How a Newton step's linear system J δ = λ − |C| is solved (docs/design.md, "Newton linear solver";
 // measurements in docs/benchmarks.md).
 enum class NewtonLinearSolver {
-    automatic,            // cholesky below automatic_cholmod_from unknowns, cholmod from there (the measured crossover)
+    automatic,            // cholesky below automatic_cholmod_from unknowns, cholmod from there (where built in)
     cholesky,             // Eigen's SimplicialLDLT (AMD ordering): exact
     conjugate_gradient,   // Eigen's ConjugateGradient + IncompleteCholesky, residual ≤ min(1e-4, error)
-    cholmod,              // CHOLMOD's supernodal Cholesky (nested dissection, OpenBLAS on one thread): exact
-    boomeramg,            // Hypre's conjugate gradients with one BoomerAMG V-cycle as preconditioner
+    cholmod,              // CHOLMOD's supernodal Cholesky (nested dissection, OpenBLAS on one thread): exact;
+                          // optional (OTFLUID_WITH_CHOLMOD)
+    boomeramg,            // Hypre's conjugate gradients with one BoomerAMG V-cycle as preconditioner; optional
+                          // (OTFLUID_WITH_HYPRE)
 };
 inline constexpr std::array<EnumName<NewtonLinearSolver>, 5> newton_linear_solver_names{
     {{NewtonLinearSolver::automatic, "auto"},
@@ -54,14 +57,24 @@ inline constexpr std::array<EnumName<NewtonLinearSolver>, 5> newton_linear_solve
      {NewtonLinearSolver::boomeramg, "boomeramg"}}};
 constexpr std::span<const EnumName<NewtonLinearSolver>> names_of(NewtonLinearSolver) { return newton_linear_solver_names; }
 constexpr std::string_view kind_of(NewtonLinearSolver) { return "Newton linear solver"; }
-// Where `automatic` changes from Eigen's simplicial LDLT to CHOLMOD: LDLT was faster at N = 10³ (the
-// default scene, 12 %) and 10⁴ (0.25 against 0.31 s), CHOLMOD at 10⁵ (3.0 against 3.4 s) and 10⁶ (41
-// against 125 s; docs/benchmarks.md, "Newton linear solvers").
+// Where `automatic` changes from Eigen's simplicial LDLT to CHOLMOD, the measured crossover
+// (docs/benchmarks.md, "Newton linear solvers").
 inline constexpr std::size_t automatic_cholmod_from = 50000;
-// The solver `automatic` stands for at n unknowns; any other kind is itself.
+// Whether this build has the solver: cholmod and boomeramg are optional components (build_config.hpp), the
+// others are always there.
+constexpr bool built_in(NewtonLinearSolver kind) {
+    if (kind == NewtonLinearSolver::cholmod) return build_has_cholmod;
+    if (kind == NewtonLinearSolver::boomeramg) return build_has_boomeramg;
+    return true;
+}
+// Why the solver cannot run in this build (the CMake option it needs), or empty when it can.
+[[nodiscard]] std::string not_built_in_reason(NewtonLinearSolver kind);
+// The solver `automatic` stands for at n unknowns (cholesky in a build without CHOLMOD); any other kind is
+// itself.
 constexpr NewtonLinearSolver resolved(NewtonLinearSolver kind, std::size_t n) {
     if (kind != NewtonLinearSolver::automatic) return kind;
-    return n < automatic_cholmod_from ? NewtonLinearSolver::cholesky : NewtonLinearSolver::cholmod;
+    return n >= automatic_cholmod_from && built_in(NewtonLinearSolver::cholmod) ? NewtonLinearSolver::cholmod
+                                                                                  : NewtonLinearSolver::cholesky;
 }
 
 // How a Newton step is damped (docs/math.md, (N6) and (N9)-(N10); docs/benchmarks.md): halving α until every
