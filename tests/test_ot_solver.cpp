@@ -528,6 +528,26 @@ TEST_CASE("duplicate sites give a failed status, not an exception or NaN", "[ot]
     CHECK(all_finite(r.weights));
 }
 
+TEST_CASE("Newton on collinear sites: both backends converge to the same weights", "[ot][newton]") {
+    // Strips of the box (or of the disks' union with air), the CGAL backend through its one-dimensional
+    // triangulation, the clipper through all N - 1 bisectors of each cell.
+    const std::size_t n = 800;
+    test::Random random(91);
+    std::vector<Vec2> sites;
+    for (std::size_t i = 0; i < n; ++i) sites.push_back({random.uniform(0.0, 1.0), 0.5});
+    for (const bool air : {false, true}) {
+        INFO((air ? "with air" : "without air"));
+        const auto targets = uniform_targets(n, air ? 0.5 : 1.0);
+        const OtResult cgal = solve_ot(sites, targets, make_def(OtMethod::newton, air, 1e-9, DiagramBackend::cgal));
+        const OtResult clipper = solve_ot(sites, targets, make_def(OtMethod::newton, air, 1e-9, DiagramBackend::clipper));
+        REQUIRE(cgal.converged());
+        REQUIRE(clipper.converged());
+        double worst = 0.0;
+        for (std::size_t i = 0; i < n; ++i) worst = std::max(worst, std::abs(cgal.weights[i] - clipper.weights[i]));
+        CHECK(worst <= 1e-9 / static_cast<double>(n));   // weights are O(1/N²): a relative 1e-9·N
+    }
+}
+
 TEST_CASE("every Newton linear solver reaches 1e-10 on random and clustered sites, with and without air", "[ot][newton]") {
     static_assert(resolved(NewtonLinearSolver::automatic, automatic_cholmod_from - 1) == NewtonLinearSolver::cholesky);
     static_assert(resolved(NewtonLinearSolver::automatic, automatic_cholmod_from) ==

@@ -519,6 +519,56 @@ TEST_CASE("degenerate inputs: collinear sites", "[diagram]") {
     }
 }
 
+TEST_CASE("degenerate inputs: many collinear sites in any order, some hidden, match the clipper", "[diagram]") {
+    // Exactly collinear sites take CGAL's one-dimensional triangulation, which the CGAL backend fills in
+    // order along the line (its point location there scans every edge otherwise); the cells must not
+    // depend on that order. Sites in random order, weights spread enough to hide some sites. On a
+    // horizontal line without air each cell is the strip between its nearest bisectors, computed here
+    // from all pairs.
+    const int n = 600;
+    const int direction = GENERATE(0, 1, 2);  // horizontal, vertical, slope 1/4 (exact in binary)
+    INFO("direction " << direction);
+    Random random(static_cast<std::uint64_t>(7000 + direction));
+    std::vector<Vec2> sites;
+    std::vector<double> weights;
+    for (int i = 0; i < n; ++i) {
+        const double t = random.uniform(0.0, 1.0);
+        sites.push_back(direction == 0 ? Vec2{t, 0.5} : direction == 1 ? Vec2{0.3, t} : Vec2{t, 0.25 * t});
+        weights.push_back(random.uniform(0.0, 4.0 / (static_cast<double>(n) * n)));
+    }
+    for (const bool with_air : {false, true}) {
+        INFO((with_air ? "with air" : "without air"));
+        const std::optional<double> air = with_air ? std::optional<double>(-0.25 / (static_cast<double>(n) * n)) : std::nullopt;
+        const PowerDiagram cgal = compute(sites, weights, DiagramBackend::cgal, air);
+        const PowerDiagram clipper = compute(sites, weights, DiagramBackend::clipper, air);
+        double worst_area = 0.0;
+        for (std::size_t i = 0; i < sites.size(); ++i)
+            worst_area = std::max(worst_area, std::abs(cgal.cells[i].area - clipper.cells[i].area));
+        CHECK(worst_area <= 1e-12);
+        CHECK(edge_map(cgal).size() == edge_map(clipper).size());
+        if (with_air) continue;
+        CHECK(std::any_of(cgal.cells.begin(), cgal.cells.end(), [](const Cell& c) { return c.area == 0.0; }));  // hidden sites
+        CHECK_THAT(cgal.fluid_area(), WithinAbs(1.0, 1e-12));
+        if (direction != 0) continue;
+        double worst_strip = 0.0, worst_centre = 0.0;
+        for (std::size_t i = 0; i < sites.size(); ++i) {
+            double left = 0.0, right = 1.0;
+            for (std::size_t j = 0; j < sites.size(); ++j) {
+                if (j == i) continue;
+                const double d = sites[j].x - sites[i].x;
+                const double bisector = 0.5 * (sites[i].x + sites[j].x) + (weights[i] - weights[j]) / (2.0 * d);
+                if (d > 0.0) right = std::min(right, bisector);
+                else left = std::max(left, bisector);
+            }
+            const double width = std::max(right - left, 0.0);
+            worst_strip = std::max(worst_strip, std::abs(cgal.cells[i].area - width));
+            if (width > 1e-6) worst_centre = std::max(worst_centre, std::abs(cgal.cells[i].centroid.x - 0.5 * (left + right)));
+        }
+        CHECK(worst_strip <= 1e-12);
+        CHECK(worst_centre <= 1e-9);
+    }
+}
+
 TEST_CASE("degenerate inputs: sites on the box boundary or corners and outside it", "[diagram]") {
     SECTION("the four corners, equal weights: four quadrants") {
         const std::vector<Vec2> corners{{0, 0}, {1, 0}, {1, 1}, {0, 1}};

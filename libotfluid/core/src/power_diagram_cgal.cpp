@@ -59,6 +59,19 @@ struct Link {
     int next_rank = infinite_vertex;
 };
 
+// Whether every point lies on one line, by CGAL's exact orientation test. Then the triangulation has
+// dimension 1, where CGAL's point location ignores the hint and scans every edge (march_locate_1D) unless
+// the new point lies beyond the ends: inserted in their order along the line, each site is found at an end
+// at once, instead of one O(N) scan per site (64 000 collinear sites cost 11.3 s a diagram, issue 20). The
+// regular triangulation of points on a line, hence every cell, does not depend on the insertion order.
+bool all_collinear(const std::vector<std::pair<Kernel::Point_2, std::size_t>>& points) {
+    const auto distinct = std::find_if(points.begin(), points.end(), [&](const auto& p) { return p.first != points.front().first; });
+    if (distinct == points.end()) return true;
+    const Kernel::Point_2& a = points.front().first;
+    const Kernel::Point_2& b = distinct->first;
+    return std::all_of(distinct + 1, points.end(), [&](const auto& p) { return CGAL::collinear(a, b, p.first); });
+}
+
 }  // namespace
 
 struct CgalDiagramBuilder::Impl {
@@ -100,7 +113,10 @@ void CgalDiagramBuilder::Impl::reset(std::span<const Vec2> s, const DiagramDef& 
     std::vector<std::pair<Kernel::Point_2, std::size_t>> sorted(n);
     for (std::size_t i = 0; i < n; ++i) sorted[i] = {Kernel::Point_2(sites[i].x, sites[i].y), i};
     using PointOf = CGAL::First_of_pair_property_map<std::pair<Kernel::Point_2, std::size_t>>;
-    CGAL::spatial_sort(sorted.begin(), sorted.end(), CGAL::Spatial_sort_traits_adapter_2<Kernel, PointOf>());
+    if (all_collinear(sorted))
+        std::sort(sorted.begin(), sorted.end());   // along the line (x, then y), ties by site index
+    else
+        CGAL::spatial_sort(sorted.begin(), sorted.end(), CGAL::Spatial_sort_traits_adapter_2<Kernel, PointOf>());
     points.resize(n);
     order.resize(n);
     rank.resize(n);
