@@ -1,6 +1,6 @@
 // The umbrella header: everything otfluid offers, layer by layer (link otfluid::otfluid).
 //   geometry -> power diagram -> OT solver -> stepper          (otfluid::core, <otfluid/core.hpp>)
-//   -> scenes, CSV, state dumps, pictures                      (otfluid::io)
+//   -> scenes, CSV, state dumps, pictures, VTK                 (otfluid::io)
 #pragma once
 
 #include "otfluid/core.hpp"
@@ -9,3 +9,4 @@
 #include "otfluid/scene.hpp"
 #include "otfluid/state_io.hpp"
 #include "otfluid/render.hpp"
+#include "otfluid/vtk.hpp"

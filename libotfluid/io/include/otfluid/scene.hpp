@@ -19,8 +19,8 @@ namespace otfluid {
 // The limits of a scene beyond each key's own range (docs/scenes.md, "Limits"), checked when the scene is
 // read, before any layout work.
 struct SceneLimits {
-    // Particles of all fluids together; a run needs about bytes_per_particle of memory for each (measured:
-    // 62 MB at 2·10⁴ and 225 MB at 8·10⁴ particles, the drop with frames and dumps, docs/scenes.md).
+    // Particles of all fluids together; a run needs about bytes_per_particle of memory for each (the
+    // measurement is in docs/scenes.md, "Limits").
     static constexpr long max_particles = 10'000'000;
     static constexpr double bytes_per_particle = 2.7e3;
     // Box corners lie within ±max_coordinate, its sides are at least min_side long and at least
