@@ -17,7 +17,24 @@ target_compile_definitions(otfluid-tests PRIVATE
 if(TARGET otfluid-run)
   add_dependencies(otfluid-tests otfluid-run)
 endif()
-catch_discover_tests(otfluid-tests PROPERTIES TIMEOUT 600)
+# --warn NoTests: an entry whose spec matches no case fails (exit 2) instead of passing with nothing run.
+catch_discover_tests(otfluid-tests EXTRA_ARGS --warn NoTests PROPERTIES TIMEOUT 600)
+
+# Two tiers: `ctest -L fast` for a contributor's edit-test loop (under 30 s on two cores), `-L slow` the
+# cases of tests/slow_tests.txt (how they were measured is written there) and the long tests below, and
+# plain ctest everything (CI, cmake/setup.sh test). The Catch2 cases get their label after discovery,
+# from the generated label_tests.cmake.
+set(OTFLUID_SLOW_TESTS "${CMAKE_CURRENT_SOURCE_DIR}/slow_tests.txt")
+configure_file(cmake/label_tests.cmake.in "${CMAKE_CURRENT_BINARY_DIR}/label_tests.cmake" @ONLY)
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${CMAKE_CURRENT_BINARY_DIR}/label_tests.cmake")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${OTFLUID_SLOW_TESTS}")
+
+# The guard on the names themselves (tests/cmake/check_test_names.cmake): none holds ';', each runs exactly
+# one case, and slow_tests.txt names only cases that exist.
+add_test(NAME catch_test_names
+  COMMAND ${CMAKE_COMMAND} -DTEST_EXECUTABLE=$<TARGET_FILE:otfluid-tests> -DSLOW_TESTS=${OTFLUID_SLOW_TESTS}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_test_names.cmake)
+set_tests_properties(catch_test_names PROPERTIES TIMEOUT 300 LABELS fast)
 
 # Install into a temporary prefix, then configure and build tiny consumers with find_package(otfluid): one
 # of the whole package, one of COMPONENTS core only. (Not in a sanitizer build: its libraries need the
@@ -30,7 +47,7 @@ if(NOT OTFLUID_SANITIZE)
       -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
       -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
       -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
-  set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 900)
+  set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 900 LABELS slow)
 endif()
 
 # A short run of each libFuzzer target (fuzz/run_fuzzers.sh: its own clang build under this build tree,
@@ -39,7 +56,7 @@ endif()
 if(NOT OTFLUID_SANITIZE AND NOT OTFLUID_FUZZ)
   add_test(NAME fuzz_smoke
     COMMAND bash ${PROJECT_SOURCE_DIR}/fuzz/run_fuzzers.sh --seconds 15 --build ${PROJECT_BINARY_DIR}/fuzz)
-  set_tests_properties(fuzz_smoke PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77 PROCESSORS 2 LABELS fuzz)
+  set_tests_properties(fuzz_smoke PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77 PROCESSORS 2 LABELS "fuzz;slow")
 endif()
 
 # otfluid-run's ParaView output read back against the VTK XML format (tests/python/read_vtk.py).
@@ -47,5 +64,5 @@ if(TARGET otfluid-run)
   add_test(NAME vtk_files_read_back
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/python/check_vtk.sh" "$<TARGET_FILE:otfluid-run>"
             "${CMAKE_CURRENT_BINARY_DIR}/tmp/vtk-read-back")
-  set_tests_properties(vtk_files_read_back PROPERTIES TIMEOUT 600)
+  set_tests_properties(vtk_files_read_back PROPERTIES TIMEOUT 600 LABELS fast)
 endif()

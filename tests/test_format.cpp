@@ -57,7 +57,7 @@ TEST_CASE("format_double writes short forms and rejects non-finite values", "[fo
     CHECK_THROWS_AS(otfluid::format_double(-std::numeric_limits<double>::infinity()), otfluid::Error);
 }
 
-TEST_CASE("number_text spells non-finite values; rounded_text rounds computed ones", "[format]") {
+TEST_CASE("number_text spells non-finite values, rounded_text rounds computed ones", "[format]") {
     const double inf = std::numeric_limits<double>::infinity();
     CHECK(otfluid::number_text(-1e-12) == "-1e-12");   // std::to_string gave "-0.000000"
     CHECK(otfluid::number_text(std::nan("")) == "nan");

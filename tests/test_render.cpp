@@ -136,7 +136,7 @@ TEST_CASE("render: image size follows the box, longer side = image_size", "[rend
     CHECK_THROWS_AS(otfluid::render_diagram({}, otfluid::Box{{1, 1}, {0, 2}}, {}, {}, {}, def_of(10)), otfluid::Error);
 }
 
-TEST_CASE("render: each fluid covers its area; edges and outline are drawn", "[render]") {
+TEST_CASE("render: each fluid covers its area, edges and outline are drawn", "[render]") {
     const auto diagram = two_halves();
     const std::vector<int> fluid{0, 1};
     const auto image = otfluid::render_diagram(diagram, wide_box, two_sites, fluid, {}, def_of(200));

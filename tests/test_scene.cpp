@@ -395,7 +395,7 @@ TEST_CASE("overrides: dotted keys set values and are validated", "[scene]") {
     CHECK_THAT(error("fluid.0.region.0.radius=0.9"), Contains("--set fluid.0.region.0.radius=0.9: fluid.0.region.0"));
 }
 
-TEST_CASE("load_scene reads a file; validate_scene checks scenes built in code", "[scene]") {
+TEST_CASE("load_scene reads a file, validate_scene checks scenes built in code", "[scene]") {
     const std::filesystem::path file = std::filesystem::path(OTFLUID_SOURCE_DIR) / "scenes" / "drop.toml";
     check_same(load_scene(file), preset_scene("drop"));
     CHECK_THROWS_WITH(load_scene("/nonexistent/scene.toml"), Contains("cannot read scene file /nonexistent/scene.toml: no such file"));

@@ -8,5 +8,5 @@ otfluid_set_warnings(otfluid-validate)
 if(OTFLUID_BUILD_TESTS)
   add_test(NAME validation_quick
     COMMAND otfluid-validate all --quick --out "${CMAKE_CURRENT_BINARY_DIR}/quick")
-  set_tests_properties(validation_quick PROPERTIES LABELS validation TIMEOUT 600)
+  set_tests_properties(validation_quick PROPERTIES LABELS "validation;slow" TIMEOUT 600)
 endif()
