@@ -248,6 +248,7 @@ private:
                          otfluid::StepOptions{.keep_boundaries = !resumed && keeps_boundaries(first)});
         const otfluid::StepReport& initial = stepper_->initial_report();
         summary_.steps_completed = first;
+        if (initial.ok()) summary_.foaming = otfluid::foaming_regime(*stepper_);
         if (resumed) {
             // The solve at the dumped state must be the one the run had there, bit for bit.
             if (!initial.ok()) {
@@ -368,12 +369,10 @@ private:
     }
 
     // The frame's cells for ParaView, and the .pvd series rewritten to list every file so far (so an
-    // interrupted run's series is complete up to its last frame). Pressure: p_i = w_i / (2ε²), docs/math.md (S6).
+    // interrupted run's series is complete up to its last frame). Pressure: docs/math.md (S6).
     void write_vtk(const otfluid::OtResult& ot) {
         const otfluid::State& state = stepper_->state();
-        const double to_pressure = 0.5 / (scene_.simulation.epsilon * scene_.simulation.epsilon);
-        std::vector<double> pressure(ot.weights.size());
-        for (std::size_t i = 0; i < pressure.size(); ++i) pressure[i] = to_pressure * ot.weights[i];
+        const std::vector<double> pressure = otfluid::site_pressures(ot.weights, scene_.simulation.epsilon);
         otfluid::VtkCellFields fields;
         fields.fluid = state.fluid;
         fields.weight = ot.weights;

@@ -308,6 +308,11 @@ std::string summary_json(const RunSummary& s) {
     else summary.null("resumed_from_step");
     if (s.warning.empty()) summary.null("warning");
     else summary.string("warning", s.warning);
+    if (const auto& f = s.foaming)
+        summary.object("foaming", JsonObject().number("threshold", f->threshold).number("pressure_scale", f->pressure_scale)
+            .number("threshold_ratio", f->threshold_ratio).number("skin_cells", f->skin_cells).number("h_over_epsilon", f->h_over_epsilon)
+            .number("epsilon_speed", f->epsilon_speed).number("omega_dt", f->omega_dt).number("cut_fraction", f->cut_fraction)
+            .string("meaning", f->meaning()));
     summary.integer("exit_code", s.exit_code)
         .integer("threads", s.threads)
         .object("setup_ms", std::move(setup))

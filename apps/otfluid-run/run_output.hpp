@@ -109,6 +109,7 @@ struct RunSummary {
     std::optional<std::string> interrupted_by;   // "SIGINT" / "SIGTERM"
     std::optional<long> resumed_from;            // the step a resumed run went on from
     std::string warning;              // e.g. from the set-up; empty when none
+    std::optional<otfluid::FoamingRegime> foaming;   // at the first state solved (docs/math.md (A4))
     int exit_code = 0;
     int threads = 1;
     otfluid::SetupReport setup;

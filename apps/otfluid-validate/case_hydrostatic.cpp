@@ -3,6 +3,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "otfluid/diagnostics.hpp"
 #include "otfluid/format.hpp"
 #include "validate.hpp"
 
@@ -35,13 +36,8 @@ struct Pressures {
     int faces = 0;
 };
 
-// Face pressure of a piece P → Q of cell i: the mean of p_ε = (w_i − |x − x_i|²)/(2ε²) along it (V2).
-double face_pressure(Vec2 site, double weight, Vec2 p, Vec2 q, double eps2) {
-    const Vec2 a = p - site, b = q - site;
-    return (weight - (otfluid::dot(a, a) + otfluid::dot(a, b) + otfluid::dot(b, b)) / 3.0) / (2.0 * eps2);
-}
-
-Pressures measure(const otfluid::OtResult& ot, std::span<const Vec2> sites, double eps2, double h) {
+// Face pressures: the mean of p_ε along each piece of a cell's boundary (otfluid::face_pressure, (S6), (V2)).
+Pressures measure(const otfluid::OtResult& ot, std::span<const Vec2> sites, double epsilon, double h) {
     Pressures result;
     double sum2 = 0.0, length = 0.0, floor_force = 0.0, mass = 0.0;
     const double scale = g * depth;
@@ -52,7 +48,7 @@ Pressures measure(const otfluid::OtResult& ot, std::span<const Vec2> sites, doub
         for (std::size_t k = 0; k < m; ++k) {
             const Vec2 p = cell.boundary[k].start, q = cell.boundary[(k + 1) % m].start;
             const int j = cell.boundary[k].neighbour;
-            const double pressure = face_pressure(sites[i], ot.weights[i], p, q, eps2);
+            const double pressure = otfluid::face_pressure(sites[i], ot.weights[i], p, q, epsilon);
             if (j == otfluid::box_edge && std::max(p.y, q.y) < 1e-12) floor_force += pressure * otfluid::norm(q - p);
             // Interior faces only, once each; the edges of length ~1e-17 that CGAL leaves between diagonal
             // neighbours of a square lattice are points, where p_ε is the corner value, not a face mean.
@@ -100,13 +96,12 @@ void case_hydrostatic(const CaseOptions& options) {
         double setup = 0.0;
         const otfluid::Simulation simulation = timed_simulation(scene, setup);
         const double h = std::sqrt(simulation.stepper.target_areas[0]);
-        const double eps2 = scene.simulation.epsilon * scene.simulation.epsilon;
         otfluid::OtDef def = otfluid::ot_def(simulation.stepper, true);
         def.solver.tolerance = 1e-11;
         def.solver.method = otfluid::OtMethod::newton;
         const otfluid::OtResult ot = otfluid::solve_ot(simulation.state.positions, simulation.stepper.target_areas, def,
                                                        simulation.state.weights);
-        const Pressures pressures = measure(ot, simulation.state.positions, eps2, h);
+        const Pressures pressures = measure(ot, simulation.state.positions, scene.simulation.epsilon, h);
         double kinetic_ratio = 0.0;
         const RunResult result = run_steps(simulation, steps, [&](const otfluid::Stepper& stepper) {
             kinetic_ratio = stepper.energies().kinetic / stepper.energies().potential;

@@ -1,16 +1,20 @@
-// Interior air of a free-surface diagram (docs/math.md, "Interior air" (A1)-(A3)): the free-surface arcs and
-// the cells' pieces of box edge are joined end to start into closed loops; with the fluid on their left,
-// loops around fluid run counter-clockwise and loops around enclosed air clockwise (negative signed area).
+// The scheme's pressure (docs/math.md (S6)), the foaming regime (A4), and the interior air of a free-surface
+// diagram (A1)-(A3): the free-surface arcs and the cells' pieces of box edge are joined end to start into
+// closed loops; with the fluid on their left, loops around fluid run counter-clockwise and loops around
+// enclosed air clockwise (negative signed area).
 #include "otfluid/diagnostics.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "otfluid/error.hpp"
+#include "otfluid/format.hpp"
 
 namespace otfluid {
 
@@ -66,7 +70,102 @@ private:
     std::unordered_map<std::uint64_t, std::vector<int>> buckets_;
 };
 
+double inverse_two_epsilon_squared(double epsilon) {
+    if (!(std::isfinite(epsilon) && epsilon > 0.0)) throw Error("pressure: ε = " + number_text(epsilon) + " is not positive and finite");
+    return 0.5 / (epsilon * epsilon);
+}
+
 }  // namespace
+
+std::vector<double> site_pressures(std::span<const double> weights, double epsilon, double air_weight) {
+    const double scale = inverse_two_epsilon_squared(epsilon);
+    std::vector<double> pressure(weights.size());
+    for (std::size_t i = 0; i < weights.size(); ++i) pressure[i] = scale * (weights[i] - air_weight);
+    return pressure;
+}
+
+double face_pressure(Vec2 site, double weight, Vec2 a, Vec2 b, double epsilon, double air_weight) {
+    const Vec2 p = a - site;
+    const Vec2 q = b - site;
+    // The mean of |x − x_i|² along the segment: ∫₀¹ |p + t(q − p)|² dt.
+    return (weight - air_weight - (dot(p, p) + dot(p, q) + dot(q, q)) / 3.0) * inverse_two_epsilon_squared(epsilon);
+}
+
+FoamingRegime foaming_regime(const RegimeScales& s) {
+    const double inverse_eps2 = 2.0 * inverse_two_epsilon_squared(s.epsilon);
+    constexpr double infinity = std::numeric_limits<double>::infinity();
+    FoamingRegime r;
+    r.free_surface = s.free_surface;
+    r.threshold = hexagonal_foaming_constant * s.cell_size * s.cell_size * inverse_eps2;
+    r.hydrostatic_pressure = s.density * s.gravity * s.height;
+    r.dynamic_pressure = s.density * s.speed * s.speed;
+    r.pressure_scale = std::max(r.hydrostatic_pressure, r.dynamic_pressure);
+    r.threshold_ratio = r.pressure_scale > 0.0 ? r.threshold / r.pressure_scale : infinity;
+    const double weight_per_cell = s.density * s.gravity * s.cell_size;
+    r.skin_cells = weight_per_cell > 0.0 ? r.threshold / weight_per_cell : infinity;
+    r.h_over_epsilon = s.cell_size / s.epsilon;
+    r.epsilon_speed = s.length > 0.0 ? s.epsilon * std::sqrt(s.density) * s.speed / s.length : 0.0;
+    r.omega_dt = s.dt / (s.epsilon * std::sqrt(s.lightest_density));
+    return r;
+}
+
+FoamingRegime foaming_regime(const Stepper& stepper) {
+    const StepperDef& def = stepper.def();
+    const State& state = stepper.state();
+    const std::size_t n = state.positions.size();
+    RegimeScales s;
+    s.epsilon = def.epsilon;
+    s.dt = def.dt;
+    s.free_surface = def.free_surface;
+    s.gravity = norm(def.gravity);
+    s.density = *std::max_element(def.densities.begin(), def.densities.end());
+    s.lightest_density = *std::min_element(def.densities.begin(), def.densities.end());
+    double area = 0.0;
+    for (const double a : def.target_areas) area += a;
+    s.cell_size = std::sqrt(area / static_cast<double>(std::max<std::size_t>(n, 1)));
+    // Extents along g (the depth) and across it; without gravity, along the axes.
+    const Vec2 down = s.gravity > 0.0 ? (1.0 / s.gravity) * def.gravity : Vec2{0.0, -1.0};
+    const Vec2 across{-down.y, down.x};
+    double low = std::numeric_limits<double>::infinity(), high = -low, left = low, right = -low;
+    for (std::size_t i = 0; i < n; ++i) {
+        const double depth = dot(state.positions[i], down);
+        const double side = dot(state.positions[i], across);
+        low = std::min(low, depth);
+        high = std::max(high, depth);
+        left = std::min(left, side);
+        right = std::max(right, side);
+        s.speed = std::max(s.speed, norm(state.velocities[i]));
+    }
+    s.height = n > 0 ? high - low + s.cell_size : 0.0;
+    s.length = n > 0 ? std::max(s.height, right - left + s.cell_size) : 0.0;
+    FoamingRegime r = foaming_regime(s);
+    const std::vector<Cell>& cells = stepper.solve().diagram.cells;
+    int fluid = 0, cut = 0;
+    for (const Cell& cell : cells) {
+        if (cell.empty()) continue;
+        ++fluid;
+        cut += cell.arc_length > 0.0;
+    }
+    if (fluid > 0) r.cut_fraction = static_cast<double>(cut) / fluid;
+    return r;
+}
+
+std::string FoamingRegime::meaning() const {
+    const auto text = [](double x) { return rounded_text(x, 3); };
+    const std::string scales = "Δp* = " + text(threshold) + " (h/ε = " + text(h_over_epsilon) + ", ε√ρU/L = " +
+                               text(epsilon_speed) + ", ω dt = " + text(omega_dt) + ")";
+    if (!free_surface) return scales + ": the fluid fills the box, so no air can open inside it";
+    const std::string where = "; it foams wherever the pressure falls below Δp* (free fall, a stretching drop's "
+                              "tips, a dam break's toe), at any N at this h/ε";
+    if (!(threshold_ratio < 1.0))
+        return scales + " is at least the pressure scale P = " + text(pressure_scale) +
+               ": the whole fluid is below the foaming threshold" + where;
+    std::string skin = std::isfinite(skin_cells) && hydrostatic_pressure >= dynamic_pressure
+                           ? ", at rest a skin about " + text(skin_cells) + " cells deep under the free surface"
+                           : "";
+    return scales + " against the pressure scale P = " + text(pressure_scale) + " (Δp*/P = " + text(threshold_ratio) +
+           "): air opens only where the pressure is that low" + skin + where;
+}
 
 InteriorAirReport interior_air(const PowerDiagram& diagram, std::span<const Vec2> sites, std::span<const double> weights) {
     const std::size_t n = diagram.cells.size();

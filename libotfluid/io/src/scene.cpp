@@ -579,6 +579,45 @@ double softness(const SceneDef& scene, std::size_t fluid_index) {
     return scene.simulation.epsilon * scene.simulation.epsilon * fluid.density * norm(scene.simulation.gravity) / cell_size;
 }
 
+FoamingRegime foaming_regime(const SceneDef& scene) {
+    RegimeScales s;
+    s.epsilon = scene.simulation.epsilon;
+    s.dt = scene.simulation.dt;
+    s.gravity = norm(scene.simulation.gravity);
+    s.free_surface = scene.free_surface();
+    s.density = 0.0;
+    s.lightest_density = std::numeric_limits<double>::infinity();
+    const Vec2 down = s.gravity > 0.0 ? (1.0 / s.gravity) * scene.simulation.gravity : Vec2{0.0, -1.0};
+    const Vec2 across{-down.y, down.x};
+    double low = std::numeric_limits<double>::infinity(), high = -low, left = low, right = -low;
+    for (const FluidDef& fluid : scene.fluids) {
+        s.density = std::max(s.density, fluid.density);
+        s.lightest_density = std::min(s.lightest_density, fluid.density);
+        for (const Shape& shape : fluid.region) {
+            const Box b = shape.bounds();
+            for (const Vec2 corner : {b.min, b.max, Vec2{b.min.x, b.max.y}, Vec2{b.max.x, b.min.y}}) {
+                low = std::min(low, dot(corner, down));
+                high = std::max(high, dot(corner, down));
+                left = std::min(left, dot(corner, across));
+                right = std::max(right, dot(corner, across));
+            }
+        }
+    }
+    const long particles = scene.particle_count();
+    s.cell_size = particles > 0 ? std::sqrt(scene.fluid_volume() / static_cast<double>(particles)) : 0.0;
+    s.height = high > low ? high - low : 0.0;
+    s.length = std::max(s.height, right > left ? right - left : 0.0);
+    if (scene.fluids.empty()) s.density = s.lightest_density = 1.0;
+    return foaming_regime(s);
+}
+
+std::string foaming_warning(const SceneDef& scene) {
+    const FoamingRegime regime = foaming_regime(scene);
+    if (!regime.free_surface || regime.hydrostatic_pressure <= 0.0 || regime.threshold_ratio < 1.0) return {};
+    return "even at rest the fluid foams throughout (docs/math.md (A4)): " + regime.meaning() +
+           "; make ε larger or the cells smaller (more particles): Δp*/ρ|g|H = c h²/(ε²ρ|g|H)";
+}
+
 std::string stability_warning(const SceneDef& scene) {
     // The region measured by `otfluid-validate stability` (docs/validation.md, "Where the methods fail"):
     // drop and dam-break at 300 particles over ω dt in [0.1, 2.2] and S in [0.02, 2], Newton and L-BFGS,
@@ -604,7 +643,7 @@ std::string stability_warning(const SceneDef& scene) {
             return where + ": outside the softness S = ε²ρ|g|/h in [" + rounded_text(lowest_softness, 3) + ", " +
                    rounded_text(highest_softness, 3) + "] where the stability maps of docs/validation.md were measured";
     }
-    return {};
+    return foaming_warning(scene);
 }
 
 }  // namespace otfluid

@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "otfluid/diagnostics.hpp"
 #include "otfluid/names.hpp"
 #include "otfluid/stepper.hpp"
 
@@ -248,5 +249,15 @@ double softness(const SceneDef& scene, std::size_t fluid_index);
 // backends) found runs stable: "" inside it, else a warning naming the fluid, its ω dt = dt / (ε √ρ) and
 // S, and what the maps found there. otfluid-run prints it and runs anyway.
 std::string stability_warning(const SceneDef& scene);
+
+// The foaming regime of the scene at rest (docs/math.md (A4)), from its keys alone: h from each fluid's
+// area per particle, H and L from the extent of the fluids' regions, U = 0 (otfluid-run's summary.json
+// reports the regime of the first solved state, speeds and cut cells included).
+FoamingRegime foaming_regime(const SceneDef& scene);
+
+// "" unless the scene has a free surface and even its deepest fluid at rest is below the foaming threshold
+// (Δp* ≥ ρ|g|H): then a warning that it foams throughout, with the regime's sentence. Part of
+// stability_warning.
+std::string foaming_warning(const SceneDef& scene);
 
 }  // namespace otfluid
