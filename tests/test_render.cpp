@@ -19,7 +19,9 @@
 
 #include "otfluid/error.hpp"
 #include "otfluid/files.hpp"
+#include "otfluid/power_diagram.hpp"
 #include "otfluid/render.hpp"
+#include "otfluid/scene.hpp"
 #include "support.hpp"
 
 using otfluid::test::read_text;
@@ -544,4 +546,60 @@ TEST_CASE("render: a label is drawn in the top-left corner on a white ground", "
     // The ground behind the text is air-white, and nothing outside the label's box changed.
     CHECK(at(labelled, 2, 2) == Palette::air);
     CHECK(at(labelled, 400, 100) == at(plain, 400, 100));
+}
+
+TEST_CASE("render: style surface outlines the union of the cells, not the cells", "[render]") {
+    // Two overlapping disks of radius 0.15 at x = 0.4 and 0.6: their shared chord x = 0.5 is inside the union.
+    const std::vector<Vec2> sites{{0.4, 0.5}, {0.6, 0.5}};
+    const double r = 0.15;
+    const std::vector<double> weights(2, r * r);
+    otfluid::DiagramDef def;
+    def.air_weight = 0.0;
+    const otfluid::PowerDiagram diagram = otfluid::compute_power_diagram(sites, weights, def);
+    const int size = 400;
+    otfluid::RenderDef cells = def_of(size);
+    otfluid::RenderDef surface = cells;
+    surface.style = otfluid::RenderStyle::surface;
+    const auto drawn_cells = otfluid::render_diagram(diagram, otfluid::Box{}, sites, {}, {}, cells);
+    const auto drawn_surface = otfluid::render_diagram(diagram, otfluid::Box{}, sites, {}, {}, surface);
+    const std::uint8_t fluid = Palette::fluid(0, Palette::shades / 2);
+    // The chord (column 200, rows 200 ± 0.11 · 400) is an edge in one and fluid in the other.
+    for (int row = 170; row <= 230; ++row) {
+        CHECK(at(drawn_cells, 200, row) == edge_of(0));
+        CHECK(at(drawn_surface, 200, row) == fluid);
+    }
+    // The outline is the union's perimeter: each disk's circle but the arc inside the other disk.
+    const double overlap = std::acos(0.1 / r);
+    const double perimeter = 2.0 * r * (2.0 * std::numbers::pi - 2.0 * overlap) * size;
+    CHECK(count(drawn_surface, edge_of(0)) > 0.8 * perimeter);
+    CHECK(count(drawn_surface, edge_of(0)) < 1.2 * perimeter);
+    CHECK(count(drawn_surface, edge_of(0)) < count(drawn_cells, edge_of(0)));
+    // Both fill the same union.
+    CHECK(count(drawn_surface, Palette::air) == count(drawn_cells, Palette::air));
+    CHECK(at(drawn_surface, 200, 100) == Palette::air);
+}
+
+TEST_CASE("render: a diagram without its boundaries is refused, not drawn blank", "[render]") {
+    const std::vector<Vec2> sites = otfluid::test::random_sites(30, 4);
+    const std::vector<double> zero(sites.size(), 0.0);
+    otfluid::DiagramDef def;
+    def.keep_boundaries = false;
+    const otfluid::PowerDiagram bare = otfluid::compute_power_diagram(sites, zero, def);
+    CHECK_THROWS_WITH(otfluid::render_diagram(bare, otfluid::Box{}, sites, {}, {}, def_of(64)),
+                      Contains("cell 0") && Contains("keep_boundaries"));
+    def.keep_boundaries = true;
+    const auto image = otfluid::render_diagram(otfluid::compute_power_diagram(sites, zero, def), otfluid::Box{}, sites, {}, {}, def_of(64));
+    CHECK(count(image, Palette::air) == 0);
+}
+
+TEST_CASE("output.render: read, written and refused by name", "[render]") {
+    const std::string drop = "[[fluid]]\nregion = [{ shape = \"disk\", centre = [0.5, 0.5], radius = 0.2 }]\n";
+    const otfluid::SceneDef plain = otfluid::parse_scene(drop, "plain.toml");
+    CHECK(plain.output.render == otfluid::RenderStyle::cells);
+    const otfluid::SceneDef surface = otfluid::parse_scene("[output]\nrender = \"surface\"\n" + drop, "surface.toml");
+    CHECK(surface.output.render == otfluid::RenderStyle::surface);
+    CHECK_THAT(otfluid::to_toml(surface), Contains("render = \"surface\""));
+    CHECK(otfluid::parse_scene(otfluid::to_toml(surface), "again.toml") == surface);
+    CHECK_THROWS_WITH(otfluid::parse_scene("[output]\nrender = \"outline\"\n" + drop, "bad.toml"),
+                      Contains("bad.toml") && Contains("output.render") && Contains("outline"));
 }

@@ -173,6 +173,7 @@ public:
           progress_(scene_.simulation.steps, options.quiet, first) {
         render_.image_size = scene_.output.image_size;
         render_.cell_edges = draws_cell_edges(scene_);
+        render_.style = scene_.output.render;
         render_.shade_by_speed = scene_.output.shade_by_speed;
         render_.max_speed = shading_speed(scene_);
         gif_delay_ = otfluid::gif_delay_centiseconds(scene_.simulation.dt, scene_.output.frame_every);

@@ -250,9 +250,10 @@ void draw_arc(Vec2 centre, Vec2 from, Vec2 to, double sweep, const Raster& raste
 }
 
 // Edges take a dark shade of their cell's fluid colour (the lower index's, for a shared edge): they part
-// the cells without turning the fluid into a grey mesh.
+// the cells without turning the fluid into a grey mesh. With `union_only` (style surface) only the boundary
+// of the union of the cells: the arcs, and the straight pieces towards a cell that draws nothing.
 void draw_edges(const PowerDiagram& diagram, std::span<const Vec2> sites, std::span<const int> fluid,
-                const Raster& raster, std::vector<std::uint8_t>& pixels) {
+                const Raster& raster, std::vector<std::uint8_t>& pixels, bool union_only) {
     const auto drawn = [&](int index) {
         return index >= 0 && static_cast<std::size_t>(index) < diagram.cells.size() &&
                !diagram.cells[index].empty() && !diagram.cells[index].boundary.empty();
@@ -273,7 +274,8 @@ void draw_edges(const PowerDiagram& diagram, std::span<const Vec2> sites, std::s
                 continue;
             }
             // A shared edge is drawn once, by the lower index, unless the other side draws nothing.
-            if (static_cast<std::size_t>(neighbour) > i || !drawn(neighbour)) draw_segment(from, to, raster, colour, pixels);
+            if ((!union_only && static_cast<std::size_t>(neighbour) > i) || !drawn(neighbour))
+                draw_segment(from, to, raster, colour, pixels);
         }
     }
 }
@@ -440,9 +442,15 @@ Image render_diagram(const PowerDiagram& diagram, const Box& box, std::span<cons
     image.height = raster.height;
     image.pixels.assign(static_cast<std::size_t>(raster.width) * raster.height, Palette::air);
 
+    // A diagram built without boundaries would come out blank: refused, rather than drawn as air.
+    for (std::size_t i = 0; i < n; ++i)
+        if (!diagram.cells[i].empty() && diagram.cells[i].boundary.empty())
+            throw Error("render_diagram: cell " + std::to_string(i) +
+                        " has an area but no boundary (build the diagram with keep_boundaries)");
+
     for (std::size_t i = 0; i < n; ++i) {
         const Cell& cell = diagram.cells[i];
-        if (cell.empty() || cell.boundary.empty()) continue;
+        if (cell.empty()) continue;
         int level = mid_shade;
         if (shade) {
             // NaN and negative speeds fall to the darkest shade rather than poisoning the cast.
@@ -452,7 +460,8 @@ Image render_diagram(const PowerDiagram& diagram, const Box& box, std::span<cons
         const std::uint8_t colour = Palette::fluid(fluid.empty() ? 0 : fluid[i], level);
         fill_cell(shape_of(cell.boundary, sites, i, raster.tolerance), raster, colour, image.pixels);
     }
-    if (def.cell_edges) draw_edges(diagram, sites, fluid, raster, image.pixels);
+    const bool surface = def.style == RenderStyle::surface;
+    if (surface || def.cell_edges) draw_edges(diagram, sites, fluid, raster, image.pixels, surface);
     draw_label(def.label, raster, image.pixels);
     draw_outline(raster, image.pixels);
     return image;

@@ -189,6 +189,7 @@ void visit_fields(Def& d, Visitor&& v) {
     v("cell_edges", d.cell_edges, NoLimit{});
     v("vtk", d.vtk, NoLimit{});
     v("interior_air", d.interior_air, NoLimit{});
+    v("render", d.render, NoLimit{});
 }
 
 // A fluid's own keys; its `region` (an array of shapes) is read, checked and written apart.

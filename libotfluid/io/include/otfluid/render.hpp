@@ -12,13 +12,26 @@
 #include <string>
 #include <vector>
 
+#include "otfluid/names.hpp"
 #include "otfluid/power_diagram.hpp"
 
 namespace otfluid {
 
+// What a picture draws of the fluid (the scene key output.render).
+enum class RenderStyle {
+    cells,     // every cell as computed: filled, with its edges when RenderDef::cell_edges
+    surface,   // the cells filled without their edges, and the fluid's free boundary (the outline of the
+               // union of the cells: their free-surface arcs) drawn over them
+};
+inline constexpr std::array<EnumName<RenderStyle>, 2> render_style_names{
+    {{RenderStyle::cells, "cells"}, {RenderStyle::surface, "surface"}}};
+constexpr std::span<const EnumName<RenderStyle>> names_of(RenderStyle) { return render_style_names; }
+constexpr std::string_view kind_of(RenderStyle) { return "render style"; }
+
 struct RenderDef {
     int image_size = 512;         // longer side in pixels; the other follows the box
-    bool cell_edges = true;       // 1-pixel edges in a dark shade of each cell's fluid colour
+    RenderStyle style = RenderStyle::cells;
+    bool cell_edges = true;       // 1-pixel edges in a dark shade of each cell's fluid colour (style cells)
     bool shade_by_speed = false;
     double max_speed = 1.0;       // speed drawn with the lightest shade
     std::string label;            // drawn in the top-left corner on a white ground (digits, letters, . = + -)
@@ -57,7 +70,9 @@ ImageSize image_size_of(const Box& box, int image_size);
 // `sites` (per cell: the centres of the free-surface arcs, which Cell does not store) may be empty only
 // when no cell has an arc; `fluid` (per cell, may be empty for one fluid) and `speed` (per cell, may be
 // empty) are optional. The image's longer side is def.image_size, y points up (top row = box.max.y), and
-// pixel centres decide coverage. Throws otfluid::Error on mismatched sizes or a bad box / image size.
+// pixel centres decide coverage. The diagram must have kept its cells' boundaries (DiagramDef::
+// keep_boundaries, StepOptions::keep_boundaries): a cell with an area and no boundary cannot be drawn.
+// Throws otfluid::Error on that, on mismatched sizes, or on a bad box / image size.
 Image render_diagram(const PowerDiagram& diagram, const Box& box, std::span<const Vec2> sites,
                      std::span<const int> fluid, std::span<const double> speed, const RenderDef& def);
 

@@ -13,6 +13,7 @@
 
 #include "otfluid/diagnostics.hpp"
 #include "otfluid/names.hpp"
+#include "otfluid/render.hpp"
 #include "otfluid/stepper.hpp"
 
 namespace otfluid {
@@ -164,6 +165,7 @@ struct OutputDef {
     CellEdges cell_edges = CellEdges::automatic;
     bool vtk = false;            // each frame's cells also as VTK PolyData, with a .pvd series (ParaView)
     bool interior_air = false;   // metrics.csv gets the interior-air columns (every step keeps its boundaries)
+    RenderStyle render = RenderStyle::cells;   // frames: the cells as computed, or the fluid's outline over them
 
     friend bool operator==(const OutputDef&, const OutputDef&) = default;
 };
