@@ -25,26 +25,18 @@ void fill_with_air(otfluid::Simulation& simulation, const otfluid::Shape& water,
     otfluid::State& state = simulation.state;
     const double lambda = def.target_areas[0];
     const double spacing = std::sqrt(lambda / (std::sqrt(3.0) / 2.0));
-    const double row = spacing * std::sqrt(3.0) / 2.0;
     std::vector<Vec2> air;
-    for (int k = 0;; ++k) {
-        const double y = def.box.min.y + (k + 0.5) * row;
-        if (y > def.box.max.y) break;
-        for (int j = 0;; ++j) {
-            const double x = def.box.min.x + (j + (k % 2 == 0 ? 0.25 : 0.75)) * spacing;
-            if (x > def.box.max.x) break;
-            const Vec2 p{x, y};
-            double distance = 0.0;
-            if (water.kind == otfluid::Shape::Kind::disk) {
-                distance = otfluid::norm(p - water.centre) - water.radius;
-            } else {
-                const otfluid::Box& r = water.rectangle;
-                const double dx = std::max({r.min.x - p.x, 0.0, p.x - r.max.x});
-                const double dy = std::max({r.min.y - p.y, 0.0, p.y - r.max.y});
-                distance = (dx > 0.0 || dy > 0.0) ? std::sqrt(dx * dx + dy * dy) : -1.0;
-            }
-            if (distance > 0.5 * spacing) air.push_back(p);
+    for (const Vec2 p : hexagonal_points(def.box, spacing)) {
+        double distance = 0.0;
+        if (water.kind == otfluid::Shape::Kind::disk) {
+            distance = otfluid::norm(p - water.centre) - water.radius;
+        } else {
+            const otfluid::Box& r = water.rectangle;
+            const double dx = std::max({r.min.x - p.x, 0.0, p.x - r.max.x});
+            const double dy = std::max({r.min.y - p.y, 0.0, p.y - r.max.y});
+            distance = (dx > 0.0 || dy > 0.0) ? std::sqrt(dx * dx + dy * dy) : -1.0;
         }
+        if (distance > 0.5 * spacing) air.push_back(p);
     }
     double water_area = 0.0;
     for (const double a : def.target_areas) water_area += a;
@@ -121,10 +113,7 @@ Outcome free_fall(double rho_air) {
 }
 
 Outcome stretching_drop(double rho_air) {
-    otfluid::SceneDef scene = otfluid::parse_scene(
-        "name = \"elliptical-drop\"\n[box]\nmin = [-2.2, -2.2]\nmax = [2.2, 2.2]\n[simulation]\ngravity = [0.0, 0.0]\n"
-        "epsilon = 0.001\n[[fluid]]\nlayout = \"lattice\"\nparticles = 1003\nvelocity = [\"-100 * x\", \"100 * y\"]\n"
-        "region = [{ shape = \"disk\", centre = [0.0, 0.0], radius = 1.0 }]\n", "elliptical-drop");
+    otfluid::SceneDef scene = stretching_drop_scene();
     const double rho_min = rho_air > 0.0 ? std::min(rho_air, 1.0) : 1.0;
     scene.simulation.dt = 0.25 * scene.simulation.epsilon * std::sqrt(rho_min);
     otfluid::Simulation simulation = otfluid::make_simulation(scene);
@@ -149,14 +138,8 @@ Outcome stretching_drop(double rho_air) {
 }
 
 Outcome dam_break(double rho_air) {
-    const long n = hexagonal_count(0.25, 0.5, 500);
-    const double h = std::sqrt(0.125 / static_cast<double>(n));
-    const double epsilon = epsilon_for(0.1, h, 1.0, g);
-    otfluid::SceneDef scene = otfluid::parse_scene(
-        "name = \"martin-moyce\"\n[simulation]\nepsilon = " + otfluid::format_double(epsilon) +
-            "\n[[fluid]]\nlayout = \"hydrostatic\"\nparticles = " + std::to_string(n) +
-            "\nregion = [{ shape = \"rectangle\", min = [0.0, 0.0], max = [0.25, 0.5] }]\n",
-        "martin-moyce");
+    otfluid::SceneDef scene = martin_moyce_scene(500, 0.1);
+    const double epsilon = scene.simulation.epsilon;
     const double rho_min = rho_air > 0.0 ? std::min(rho_air, 1.0) : 1.0;
     scene.simulation.dt = 0.25 * epsilon * std::sqrt(rho_min);
     otfluid::Simulation simulation = otfluid::make_simulation(scene);
@@ -164,21 +147,18 @@ Outcome dam_break(double rho_air) {
     // The time the front passes Z = 3 against the experiment's T = 2.51 (Martin & Moyce, table A).
     const double time_scale = std::sqrt(2.0 * g / 0.25);
     Outcome outcome;
-    double previous_t = 0.0, previous_z = 1.0;
+    FrontCrossing crossing;
     outcome.error = -1.0;
     const RunResult result = run_steps(
         simulation, std::lround(0.4 / scene.simulation.dt),
         [&](const otfluid::Stepper& stepper) {
             const otfluid::OtResult& ot = stepper.solve();
             const double z = floor_front(ot.diagram, stepper.state().positions, ot.weights, 0.0, stepper.state().fluid, 0) / 0.25;
-            const double t = stepper.state().time * time_scale;
             outcome.min_fraction = std::min(outcome.min_fraction, water_fraction(stepper));
-            if (z >= 3.0 && previous_z < 3.0) {
-                outcome.error = previous_t + (3.0 - previous_z) / (z - previous_z) * (t - previous_t) - 2.51;
+            if (const auto t = crossing.at(stepper.state().time * time_scale, z, 3.0)) {
+                outcome.error = *t - 2.51;
                 return false;
             }
-            previous_t = t;
-            previous_z = z;
             return true;
         },
         true);

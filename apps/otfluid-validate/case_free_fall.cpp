@@ -19,7 +19,9 @@ constexpr double radius = 0.15;
 constexpr Vec2 centre{0.5, 0.8};
 constexpr double t_end = 0.3;   // the drop's bottom falls 0.44 of its 0.65 above the floor
 
-otfluid::SceneDef drop_scene(long particles, double softness) {
+}  // namespace
+
+otfluid::SceneDef free_fall_scene(long particles, double softness) {
     const double h = std::sqrt(M_PI * radius * radius / static_cast<double>(particles));
     const double epsilon = epsilon_for(softness, h, 1.0, g);
     otfluid::SceneDef scene = otfluid::parse_scene(
@@ -30,8 +32,6 @@ otfluid::SceneDef drop_scene(long particles, double softness) {
     scene.simulation.dt = 0.25 * epsilon;  // ω dt = 0.25
     return scene;
 }
-
-}  // namespace
 
 void case_free_fall(const CaseOptions& options) {
     struct Run {
@@ -51,7 +51,7 @@ void case_free_fall(const CaseOptions& options) {
     Table series({"particles", "tolerance", "method", "backend", "time", "com_error", "fluid_fraction", "air_pockets",
                   "isolated_cells"});
     for (const Run& run : runs) {
-        otfluid::SceneDef scene = drop_scene(run.particles, 0.1);
+        otfluid::SceneDef scene = free_fall_scene(run.particles, 0.1);
         apply(run.solve, scene);
         const otfluid::Simulation simulation = otfluid::make_simulation(scene);
         const double dt = scene.simulation.dt;

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
         {"taylor-green", case_taylor_green}, {"rayleigh-taylor", case_rayleigh_taylor},
         {"elliptical-drop", case_elliptical_drop}, {"dam-break", case_dam_break},
         {"stability", case_stability},       {"air-remedy", case_air_remedy},
+        {"ghost-air", case_ghost_air},
     };
     CLI::App app{"otfluid-validate: the reference cases of docs/validation.md, as CSV tables", "otfluid-validate"};
     std::vector<std::string> names;

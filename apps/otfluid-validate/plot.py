@@ -275,6 +275,54 @@ if air:
                      [[r["case"], r["error_measure"], g(r["rho_air"]), r["particles"], r["steps"], g(r["seconds"]),
                        g(r["error"]), g(r["min_fluid_fraction"], 4)] for r in air]))
 
+# --- a liquid without surface tension -------------------------------------------------------------------
+ghost = read("ghost_air.csv")
+if ghost:
+    out.append("### A liquid without surface tension: ghost air and ε from N\n")
+    out.append(table(["case", "error measure", "variant", "N", "h/ε", "exclusion [h]", "steps", "wall s", "error",
+                      "min fluid fraction", "final fluid fraction", "a·b/R² − 1", "internal speed / g·0.3 s", "ghosts"],
+                     [[r["case"], r["error_measure"], r["variant"], r["particles"], g(r["h_over_epsilon"]),
+                       g(r["exclusion"]), r["steps"], g(r["seconds"]), g(r["error"]), g(r["min_fluid_fraction"], 4),
+                       g(r["final_fluid_fraction"], 4), g(r["max_area_inflation"]), g(r["max_internal_speed"]),
+                       r["ghosts"]] for r in ghost]))
+
+# --- fluid fraction, case by case -----------------------------------------------------------------------
+panels = [p for p in [("free fall (Newton, 10⁻⁶)", "t [s]", free_series, lambda r: r["particles"],
+                       lambda r: num(r, "time"),
+                       lambda r: float(r["tolerance"]) == 1e-6 and r["method"] == "newton" and r["backend"] == "cgal"),
+                      ("elliptical drop (ε = 0.001)", "t [ms]", ell_series, lambda r: r["particles"],
+                       lambda r: 1000 * num(r, "time"), lambda r: r["series"] == "eps=0.001"),
+                      ("dam break", "T = t √(2g/a)", dam_series, lambda r: f"{r['particles']} {r['series']}",
+                       lambda r: num(r, "T"), lambda r: r["series"] in ("hydrostatic", "relaxed"))] if p[2]]
+if panels or ghost:
+    count = len(panels) + (1 if ghost else 0)
+    fig, axes = plt.subplots(1, count, figsize=(3.6 * count, 3.4), squeeze=False)
+    for ax, (title, xlabel, rows, key, x, keep) in zip(axes[0], panels):
+        groups = defaultdict(list)
+        for r in rows:
+            if keep(r):
+                groups[key(r)].append(r)
+        for name, series in sorted(groups.items(), key=lambda kv: kv[0]):
+            ax.plot([x(r) for r in series], [num(r, "fluid_fraction") for r in series], label=f"N={name}")
+        ax.axhline(math.pi / (2 * math.sqrt(3)), color="grey", lw=0.6, ls=":", label="π/(2√3): hexagonal disks")
+        ax.set(xlabel=xlabel, ylabel="fluid fraction", title=title, ylim=(0.85, 1.005))
+        ax.legend(fontsize=6)
+    if ghost:
+        ax = axes[0][count - 1]
+        falls = [r for r in ghost if r["case"] == "free-fall"]
+        labels = [f"{r['variant']} N={r['particles']}" + (f" h/ε={g(r['h_over_epsilon'])}" if r["variant"] == "epsilon" else "")
+                  + (f" x{g(r['exclusion'])}" if num(r, "exclusion") > 0 else "") for r in falls]
+        ax.barh(range(len(falls)), [num(r, "min_fluid_fraction") for r in falls], color="tab:blue")
+        ax.set_yticks(range(len(falls)), labels, fontsize=6)
+        ax.axvline(0.99, color="tab:red", lw=0.8, label="goal 0.99")
+        ax.set(xlabel="min fluid fraction in free fall", title="remedies", xlim=(0.85, 1.005))
+        ax.legend(fontsize=6)
+    save(fig, "validation_fluid_fraction.png")
+    out.append("### Fluid fraction\n\nThe fluid fraction inside the fluid's outline (docs/math.md (A3)) over time, case "
+               "by case, and the smallest one of each remedy's free fall; the dotted line is the fraction of disks "
+               "packed hexagonally, where a fluid at zero pressure ends (A4).\n\n"
+               "![fluid fraction](img/validation_fluid_fraction.png)\n")
+
 # --- stability maps -------------------------------------------------------------------------------------
 stab = read("stability.csv")
 CLASSES = ["stable", "interior_air", "energy_growth", "solver_failure", "left_box"]

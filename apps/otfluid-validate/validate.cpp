@@ -79,6 +79,50 @@ otfluid::Simulation timed_simulation(const otfluid::SceneDef& scene, double& sec
     return simulation;
 }
 
+std::vector<Vec2> hexagonal_points(const otfluid::Box& box, double spacing) {
+    const double row = spacing * std::sqrt(3.0) / 2.0;
+    std::vector<Vec2> points;
+    for (int k = 0;; ++k) {
+        const double y = box.min.y + (k + 0.5) * row;
+        if (y > box.max.y) break;
+        for (int j = 0;; ++j) {
+            const double x = box.min.x + (j + (k % 2 == 0 ? 0.25 : 0.75)) * spacing;
+            if (x > box.max.x) break;
+            points.push_back({x, y});
+        }
+    }
+    return points;
+}
+
+otfluid::SceneDef stretching_drop_scene() {
+    otfluid::SceneDef scene = otfluid::parse_scene(
+        "name = \"elliptical-drop\"\n[box]\nmin = [-2.2, -2.2]\nmax = [2.2, 2.2]\n[simulation]\ngravity = [0.0, 0.0]\n"
+        "epsilon = 0.001\n[[fluid]]\nlayout = \"lattice\"\nparticles = 1003\nvelocity = [\"-100 * x\", \"100 * y\"]\n"
+        "region = [{ shape = \"disk\", centre = [0.0, 0.0], radius = 1.0 }]\n", "elliptical-drop");
+    return scene;
+}
+
+otfluid::SceneDef martin_moyce_scene(long target, double softness) {
+    const long n = hexagonal_count(0.25, 0.5, target);
+    const double h = std::sqrt(0.125 / static_cast<double>(n));
+    const double epsilon = epsilon_for(softness, h, 1.0, 9.81);
+    otfluid::SceneDef scene = otfluid::parse_scene(
+        "name = \"martin-moyce\"\n[simulation]\nepsilon = " + otfluid::format_double(epsilon) +
+            "\n[[fluid]]\nlayout = \"hydrostatic\"\nparticles = " + std::to_string(n) +
+            "\nregion = [{ shape = \"rectangle\", min = [0.0, 0.0], max = [0.25, 0.5] }]\n",
+        "martin-moyce");
+    scene.simulation.dt = 0.25 * epsilon;
+    return scene;
+}
+
+std::optional<double> FrontCrossing::at(double t, double z, double level) {
+    std::optional<double> crossed;
+    if (z >= level && previous_z_ < level) crossed = previous_t_ + (level - previous_z_) / (z - previous_z_) * (t - previous_t_);
+    previous_t_ = t;
+    previous_z_ = z;
+    return crossed;
+}
+
 long hexagonal_count(double width, double height, long target) {
     const double q = std::sqrt(3.0) / 2.0;
     const long columns = std::max(1L, std::lround(std::sqrt(static_cast<double>(target) * q * width / height)));

@@ -6,6 +6,7 @@
 #include <array>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,33 @@ otfluid::Simulation timed_simulation(const otfluid::SceneDef& scene, double& sec
 // layout"): c columns of rows √3/2 of a column high.
 long hexagonal_count(double width, double height, long target);
 
+// The points of a hexagonal lattice of this spacing in the box: rows √3/2 of a spacing apart, from half a
+// row above the floor, alternate rows shifted by half a spacing.
+std::vector<otfluid::Vec2> hexagonal_points(const otfluid::Box& box, double spacing);
+
+// The drop of the free-fall case (V1): a disk of radius 0.15 at (0.5, 0.8), N particles, ε of softness S
+// for its cell size, ω dt = 0.25.
+otfluid::SceneDef free_fall_scene(long particles, double softness);
+
+// Monaghan's drop as the remedy studies run it (V5): R = 1, A0 = 100 s⁻¹, 1003 lattice particles in a
+// 4.4 × 4.4 box, no gravity, ε = 0.001 (dt is the scene's default: set it).
+otfluid::SceneDef stretching_drop_scene();
+
+// Martin & Moyce's column a × 2a, a = 0.25, in the unit box (V6): the hexagonal count nearest `target`,
+// hydrostatic behind a gate, ε of softness S, ω dt = 0.25.
+otfluid::SceneDef martin_moyce_scene(long target, double softness);
+
+// When a front z(t), sampled step by step from z(0) = 1, first passes `level`: the time, linear between the
+// samples on either side.
+class FrontCrossing {
+public:
+    std::optional<double> at(double t, double z, double level);
+
+private:
+    double previous_t_ = 0.0;
+    double previous_z_ = 1.0;
+};
+
 // The ε of softness S for cell size h and density ρ under |g|: S = ε²ρ|g|/h.
 double epsilon_for(double softness, double cell, double density, double gravity);
 
@@ -98,5 +126,6 @@ void case_elliptical_drop(const CaseOptions& options);
 void case_dam_break(const CaseOptions& options);
 void case_stability(const CaseOptions& options);
 void case_air_remedy(const CaseOptions& options);
+void case_ghost_air(const CaseOptions& options);
 
 }  // namespace otfluid_validate
