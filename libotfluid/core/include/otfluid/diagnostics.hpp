@@ -36,7 +36,7 @@ inline constexpr double square_foaming_constant = 1.0 / 12.0;
 struct RegimeScales {
     double cell_size = 0.0;   // h = sqrt(λ), λ the mean target area
     double epsilon = 0.0;     // ε
-    double density = 1.0;     // ρ: the densest fluid's (the pressure scale, ω dt of the softest spring below)
+    double density = 1.0;     // ρ: the densest fluid's, for the pressure scales and ε√ρU/L
     double lightest_density = 1.0;   // the lightest fluid's: its ω = 1/(ε√ρ) is the largest
     double dt = 0.0;
     double gravity = 0.0;     // |g|
