@@ -355,12 +355,20 @@ Problem make_goal_problem(const GoalOptions& o) {
 // solver's linear algebra here.
 void write_split(const GoalOptions& o, const Problem& p, const OtResult& r) {
     const OtProfile& f = r.profile;
-    CsvOut out(o.split, "n,problem,linear_solver,line_search,start,evaluations,newton_steps,rejected_steps,total_ms,start_ms,"
-                        "jacobian_ms,factorisation_ms,linear_solve_ms,line_search_ms,diagram_ms,ms_per_diagram,threads");
-    out.row({std::to_string(p.sites.size()), o.problem, o.linear_solver, o.line_search, o.start, std::to_string(r.evaluations),
-             std::to_string(r.newton_steps), std::to_string(f.rejected_steps), number(f.total_ms), number(f.start_ms),
-             number(f.jacobian_ms), number(f.factorisation_ms), number(f.linear_solve_ms), number(f.line_search_ms),
-             number(f.diagram_ms), number(f.diagram_ms / std::max(1, r.evaluations)), std::to_string(thread_count())});
+    // The profile's columns come from its own field list (visit_ot_profile_fields, ot_solver.hpp).
+    std::string header = "n,problem,linear_solver,line_search,start,evaluations,newton_steps";
+    std::vector<std::string> row{std::to_string(p.sites.size()), o.problem, o.linear_solver, o.line_search, o.start,
+                                 std::to_string(r.evaluations), std::to_string(r.newton_steps)};
+    visit_ot_profile_fields([&](std::string_view name, auto member) {
+        header += "," + std::string(name);
+        if constexpr (std::is_same_v<std::remove_cvref_t<decltype(f.*member)>, int>) row.push_back(std::to_string(f.*member));
+        else row.push_back(number(f.*member));
+    });
+    header += ",ms_per_diagram,threads";
+    row.push_back(number(f.diagram_ms / std::max(1, r.evaluations)));
+    row.push_back(std::to_string(thread_count()));
+    CsvOut out(o.split, header);
+    out.row(row);
     std::cerr << "split N=" << p.sites.size() << ": diagrams " << number(f.diagram_ms) << " ms, jacobian "
               << number(f.jacobian_ms) << " ms, factorisation " << number(f.factorisation_ms) << " ms, solves "
               << number(f.linear_solve_ms) << " ms of " << number(f.total_ms) << " ms\n";

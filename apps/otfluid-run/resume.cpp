@@ -95,7 +95,7 @@ ResumePoint find_resume_point(const fs::path& folder, const otfluid::SceneDef& s
     point.stepper = otfluid::make_stepper_def(scene);
     check_dump_fits(*point.dump, *point.stepper, scene, point.step, dump_file.string());
 
-    point.metrics = read_metrics_prefix(folder / run_entry::metrics, point.step, scene.output.interior_air);
+    point.metrics = read_metrics_prefix(folder / run_entry::metrics, point.step, scene);
     if (point.metrics.rows.empty() || point.metrics.rows.back().step != point.step)
         throw Error(named + ": metrics.csv has no row for step " + std::to_string(point.step) + " of " + point.dump_name +
                     " (rows up to step " +
@@ -138,16 +138,6 @@ ResumePoint find_resume_point(const fs::path& folder, const otfluid::SceneDef& s
                         " of the " + std::to_string(point.frames) + " frames up to step " + std::to_string(point.step));
     }
     return point;
-}
-
-void remove_frames_after(const fs::path& folder, int frames) {
-    for (const auto& files : {frame_files(folder), vtk_cell_files(folder)})
-        for (const auto& [index, file] : files) {
-            if (index < frames) continue;
-            std::error_code error;
-            fs::remove(file, error);
-            if (error) throw Error("cannot remove " + file.string() + ": " + error.message());
-        }
 }
 
 }  // namespace otfluid_run

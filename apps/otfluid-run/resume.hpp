@@ -4,9 +4,9 @@
 //
 // The resume point is the last state dump, state/step_K.csv (without one, the run starts over). A dump is
 // written after the metrics row, frame and animation frame of its step (run_command.cpp), so whatever
-// stopped the run, the files hold everything up to step K: rows 0…K are kept and the rest cut off, the
-// frames of steps 0…K are kept and later ones removed, and the animation goes on from its first frames
-// (GifContinuation). Docs: docs/cli.md, "Resuming a run".
+// stopped the run, the files hold everything up to step K: each output sink (output_sink.hpp) keeps what
+// it wrote up to step K and removes the rest (rows, frames, VTK cells; the animation goes on from its first
+// frames, GifContinuation). Docs: docs/cli.md, "Resuming a run".
 #pragma once
 
 #include <cstdint>
@@ -41,9 +41,5 @@ otfluid::SceneDef resumed_scene(const std::filesystem::path& folder, const std::
 // input, exit 2) saying why the folder cannot be resumed: a failed run, a dump that does not read or does
 // not belong to the scene, fewer steps than already done, rows, frames, VTK cells or animation frames missing.
 ResumePoint find_resume_point(const std::filesystem::path& folder, const otfluid::SceneDef& scene);
-
-// Removes what the run goes on to write again: frames and VTK cells after the kept ones. (metrics.csv is cut when it is
-// reopened, the animation rewritten from its source.) Throws otfluid::Error.
-void remove_frames_after(const std::filesystem::path& folder, int frames);
 
 }  // namespace otfluid_run

@@ -1,7 +1,8 @@
 // The run command: resolve a scene (file or preset, --set overrides, and the flags that stand for scene
 // keys), check everything, then step it and write frames, the animation, metrics, state dumps, the
 // resolved scene and a summary into the output folder. The loop, for k = 0 .. steps:
-//   state k and its solve (the initial solve, or step k−1 → k) -> frame k, metrics row k, dump k
+//   state k and its solve (the initial solve, or step k−1 → k) -> each output sink in turn (output_sink.hpp):
+//   frame k, animation frame k, VTK cells k, metrics row k, dump k
 // so row k and dump k describe the state at step k, and the last row is the final state. A dump comes
 // last, so a dump of step k means that everything up to step k is on disk: `--resume` goes on from there
 // (resume.hpp). SIGINT or SIGTERM stop the loop between steps (interruption.hpp).
@@ -21,6 +22,7 @@
 
 #include "commands.hpp"
 #include "interruption.hpp"
+#include "output_sink.hpp"
 #include "otfluid/error.hpp"
 #include "otfluid/files.hpp"
 #include "otfluid/format.hpp"
@@ -29,7 +31,6 @@
 #include "otfluid/state_io.hpp"
 #include "otfluid/stepper.hpp"
 #include "otfluid/threads.hpp"
-#include "otfluid/vtk.hpp"
 #include "resume.hpp"
 #include "run_folder.hpp"
 #include "run_output.hpp"
@@ -120,22 +121,15 @@ bool draws_cell_edges(const otfluid::SceneDef& scene) {
     return cell_size * pixels_per_unit >= min_cell_pixels_for_edges;
 }
 
-// Removes the named entries of an earlier run and the temporary files a killed one left, then creates the
-// folders a run writes into. Throws otfluid::Error.
-void clear_run_folder(const fs::path& folder, const std::vector<std::string>& entries, const otfluid::OutputDef& output) {
+// Removes the named entries of an earlier run and the temporary files a killed one left (the sinks create
+// their own files and folders when they open). Throws otfluid::Error.
+void clear_run_folder(const fs::path& folder, const std::vector<std::string>& entries) {
     std::error_code error;
     for (const std::string& name : entries) {
         fs::remove_all(folder / name, error);
         if (error) throw Error("cannot remove " + (folder / name).string() + ": " + error.message());
     }
     remove_temporary_files(folder);
-    std::vector<fs::path> folders = {folder / run_entry::state};
-    if (output.frames) folders.push_back(folder / run_entry::frames);
-    if (output.vtk) folders.push_back(folder / run_entry::vtk);
-    for (const fs::path& place : folders) {
-        fs::create_directories(place, error);
-        if (error) throw Error("cannot create " + place.string() + ": " + error.message());
-    }
 }
 
 // Where the loop starts: a new run's initial state, or the point a resumed run goes on from.
@@ -144,45 +138,36 @@ struct RunStart {
     otfluid::State state;
     otfluid::SetupReport setup;
     std::optional<ResumePoint> resume;
-    std::unique_ptr<otfluid::GifWriter> gif;   // a resumed run's animation, already holding its first frames
 };
 
-// A resumed run's animation: a writer that starts with the first frames of the earlier run's file (the
-// finished animation, or a killed run's temporary file). Throws otfluid::Error if that file does not fit.
-std::unique_ptr<otfluid::GifWriter> continue_animation(const fs::path& folder, const otfluid::SceneDef& scene,
-                                                       const ResumePoint& point) {
-    const otfluid::ImageSize size = otfluid::image_size_of(scene.box, scene.output.image_size);
-    fs::path source = *point.gif_source;
-    // The source may be a killed run's temporary file under this process's own temporary name.
-    if (source == otfluid::temporary_path_for(folder / run_entry::gif)) {
-        const fs::path moved = folder / ("." + std::string(run_entry::gif) + ".tmp-source");
-        fs::rename(source, moved);
-        source = moved;
-    }
-    return std::make_unique<otfluid::GifWriter>(
-        folder / run_entry::gif, size.width, size.height,
-        otfluid::gif_delay_centiseconds(scene.simulation.dt, scene.output.frame_every),
-        otfluid::GifContinuation{source, point.frames});
+// The frames' look, fixed for the whole run.
+otfluid::RenderDef frame_look(const otfluid::SceneDef& scene) {
+    otfluid::RenderDef render;
+    render.image_size = scene.output.image_size;
+    render.cell_edges = draws_cell_edges(scene);
+    render.shade_by_speed = scene.output.shade_by_speed;
+    render.max_speed = shading_speed(scene);
+    return render;
 }
 
-// One run, from a checked scene and a prepared (locked) folder to its files.
+// One run, from a checked scene and a prepared (locked) folder to its files: the loop over the steps and,
+// at each, over the output sinks (output_sink.hpp).
 class SceneRun {
 public:
     SceneRun(const RunOptions& options, otfluid::SceneDef scene, fs::path folder, Clock::time_point started, long first)
-        : options_(options), scene_(std::move(scene)), schedule_(scene_), folder_(std::move(folder)), started_(started),
+        : options_(options), scene_(std::move(scene)), folder_(std::move(folder)), started_(started),
+          context_{scene_, folder_, OutputSchedule(scene_), frame_look(scene_)}, sinks_(make_output_sinks(context_)),
           progress_(scene_.simulation.steps, options.quiet, first) {
-        render_.image_size = scene_.output.image_size;
-        render_.cell_edges = draws_cell_edges(scene_);
-        render_.shade_by_speed = scene_.output.shade_by_speed;
-        render_.max_speed = shading_speed(scene_);
-        gif_delay_ = otfluid::gif_delay_centiseconds(scene_.simulation.dt, scene_.output.frame_every);
         summary_.scene = scene_.name;
         summary_.particles = scene_.particle_count();
         summary_.steps_requested = scene_.simulation.steps;
         summary_.threads = otfluid::thread_count();
         summary_.folder = folder_.string();
-        if (scene_.output.frames) summary_.frames = run_entry::frames;
-        if (scene_.output.vtk) summary_.vtk = std::string(run_entry::vtk) + "/" + run_entry::vtk_series;
+    }
+
+    // A resumed run: each sink reads what it goes on from, before anything is written. Throws otfluid::Error.
+    void prepare_resume(const ResumePoint& point) {
+        for (const auto& sink : sinks_) sink->prepare_resume(point);
     }
 
     // Runs the loop and writes the summary; returns the exit code.
@@ -194,12 +179,10 @@ public:
             run(std::move(start), signals);
         } catch (const std::exception& e) {
             fail(std::string("step ") + std::to_string(summary_.steps_completed) + ": " + e.what());
-            dump_last_state();
+            stop_sinks();
         }
         progress_.finish();
-        finish_gif();
-        tidy_dumps();
-        list_dumps();
+        for (const auto& sink : sinks_) sink->finish(summary_);
         summary_.wall_seconds = std::chrono::duration<double>(Clock::now() - started_).count();
         summary_.exit_code = summary_.status == RunStatus::ok       ? exit_ok
                              : summary_.status == RunStatus::failed ? exit_failed
@@ -215,30 +198,18 @@ public:
     }
 
 private:
-    // scene.toml, metrics.csv (new, or cut to the rows kept), and a resumed run's animation.
+    // scene.toml, then each sink opened (a new run) or continued (a resumed one).
     void open_outputs(RunStart& start) {
         otfluid::write_file_atomically(folder_ / run_entry::scene, otfluid::to_toml(scene_));
         if (!start.resume || !start.resume->from_dump()) {
-            metrics_.emplace(folder_ / run_entry::metrics, scene_.output.interior_air);
+            for (const auto& sink : sinks_) sink->open(summary_);
             return;
         }
         const ResumePoint& point = *start.resume;
         summary_.resumed_from = point.step;
-        gif_ = std::move(start.gif);
+        for (const auto& sink : sinks_) sink->resume(point, summary_);
         // The killed run's temporary files, the animation's source among them, now that it is copied.
         remove_temporary_files(folder_, otfluid::temporary_path_for(folder_ / run_entry::gif));
-        metrics_.emplace(folder_ / run_entry::metrics, point.metrics.bytes, scene_.output.interior_air);
-        for (const MetricsRow& row : point.metrics.rows) summary_.count(row);
-        summary_.frame_count = scene_.output.frames ? point.frames : 0;
-        if (scene_.output.vtk) {
-            // The series of the kept files, as the earlier run wrote it (the drawn steps k and their times
-            // k dt), written again at once: the files after them are gone (remove_frames_after).
-            for (long k = 0; k <= point.step && static_cast<int>(vtk_steps_.size()) < point.frames; ++k)
-                if (schedule_.draws(k))
-                    vtk_steps_.push_back({otfluid::rounded(static_cast<double>(k) * scene_.simulation.dt, 15),
-                                          vtk_cells_name(static_cast<long>(vtk_steps_.size()))});
-            write_vtk_series();
-        }
     }
 
     void run(RunStart start, const InterruptHandlers& signals) {
@@ -261,7 +232,7 @@ private:
             if (!initial.ok()) {
                 fail("the initial solve (step " + std::to_string(first) + ") failed: " +
                      std::string(otfluid::to_string(initial.status)) + ": " + initial.message);
-                dump_last_state();
+                stop_sinks();
                 return;
             }
         }
@@ -285,7 +256,7 @@ private:
                      otfluid::rounded_text(static_cast<double>(k) * dt, 15) + " → " +
                      otfluid::rounded_text(static_cast<double>(k + 1) * dt, 15) + ") failed: " +
                      std::string(otfluid::to_string(report.status)) + ": " + report.message);
-                dump_last_state();
+                stop_sinks();
                 return;
             }
             record(report);
@@ -305,112 +276,39 @@ private:
                                         " bit for bit (was it written by another build?); the run goes on from it, "
                                         "but will not match an uninterrupted run exactly";
             std::cerr << "otfluid-run: warning: " << warning << "\n";
-            summary_.warning = warning;
+            add_warning(warning);
         }
     }
 
-    // The solve at step k keeps its cells' boundaries for the pictures, and at every step for the interior
-    // air's columns (which would otherwise build each diagram again).
+    void add_warning(const std::string& warning) {
+        summary_.warning += (summary_.warning.empty() ? "" : "; ") + warning;
+    }
+
+    // The solve at step k keeps its cells' boundaries when a sink needs them.
     bool keeps_boundaries(long k) const {
-        return schedule_.draws(k) || (scene_.output.interior_air && scene_.free_surface());
+        return std::any_of(sinks_.begin(), sinks_.end(), [k](const auto& sink) { return sink->needs_boundaries(k); });
     }
 
     // Whether the stepper's solve has a cell per particle (a failed solve may have none to draw or measure).
     bool has_all_cells() const { return stepper_->solve().diagram.cells.size() == stepper_->state().positions.size(); }
 
-    // Frame, row, then dump of the stepper's current state: the dump last, so that it implies the rest.
+    // The stepper's current state through every sink, in order (the dump last, so that it implies the rest).
     void record(const otfluid::StepReport& report) {
+        StepOutput out(context_, *stepper_, report);
+        for (const auto& sink : sinks_) {
+            const auto start = Clock::now();
+            sink->write(out, summary_);
+            out.output_ms += milliseconds_since(start);
+        }
+        // What no metrics row holds (the sinks after it) still counts as output time.
+        summary_.totals.output_ms += out.output_ms - out.recorded_output_ms;
         const otfluid::OtResult& ot = stepper_->solve();
-        MetricsRow row = measure(*stepper_, report, scene_);
-        const long k = row.step;
-        const auto output_start = Clock::now();
-        if (schedule_.draws(k)) {
-            if (scene_.output.frames || scene_.output.gif) draw_frame(ot);
-            if (scene_.output.vtk) write_vtk(ot);
-        }
-        row.output_ms = milliseconds_since(output_start);
-        progress_.update(k, row.time, row.diagram_evaluations, ot.max_relative_area_error);
-        append(row);
-        if (schedule_.dumps(k) && ot.converged()) {
-            const auto dump_start = Clock::now();
-            write_dump();
-            summary_.totals.output_ms += milliseconds_since(dump_start);
-        }
+        progress_.update(out.step(), otfluid::rounded(out.state().time, 15), report.profile.evaluations,
+                         ot.max_relative_area_error);
     }
 
-    // Rows with a non-finite value are left out: every row written is numbers only.
-    void append(const MetricsRow& row) {
-        if (!row.finite()) {
-            std::cerr << "otfluid-run: metrics row " << row.step << " has non-finite values and is not written\n";
-            return;
-        }
-        metrics_->append(row);
-        summary_.count(row);
-    }
-
-    void draw_frame(const otfluid::OtResult& ot) {
-        const otfluid::State& state = stepper_->state();
-        std::vector<double> speed;
-        if (render_.shade_by_speed)
-            for (const otfluid::Vec2& v : state.velocities) speed.push_back(otfluid::norm(v));
-        otfluid::RenderDef def = render_;
-        def.label = "t = " + otfluid::rounded_text(state.time, 4) + " s   step " + std::to_string(state.step);
-        const otfluid::Image image = otfluid::render_diagram(ot.diagram, scene_.box, state.positions, state.fluid, speed, def);
-        if (scene_.output.frames) {
-            otfluid::write_png(image, folder_ / run_entry::frames / frame_name(summary_.frame_count));
-            ++summary_.frame_count;
-        }
-        if (scene_.output.gif) {
-            // Opened at the first frame of a new run, whose size the writer takes; the frames stream into it.
-            if (!gif_) gif_ = std::make_unique<otfluid::GifWriter>(folder_ / run_entry::gif, image.width, image.height, gif_delay_);
-            gif_->add_frame(image);
-        }
-    }
-
-    // The frame's cells for ParaView, and the .pvd series rewritten to list every file so far (so an
-    // interrupted run's series is complete up to its last frame). Pressure: p_i = w_i / (2ε²), docs/math.md (S6).
-    void write_vtk(const otfluid::OtResult& ot) {
-        const otfluid::State& state = stepper_->state();
-        const double to_pressure = 0.5 / (scene_.simulation.epsilon * scene_.simulation.epsilon);
-        std::vector<double> pressure(ot.weights.size());
-        for (std::size_t i = 0; i < pressure.size(); ++i) pressure[i] = to_pressure * ot.weights[i];
-        otfluid::VtkCellFields fields;
-        fields.fluid = state.fluid;
-        fields.weight = ot.weights;
-        fields.pressure = pressure;
-        fields.velocity = state.velocities;
-        const std::string name = vtk_cells_name(static_cast<long>(vtk_steps_.size()));
-        otfluid::write_vtk_polydata(folder_ / run_entry::vtk / name, ot.diagram, state.positions, fields);
-        vtk_steps_.push_back({otfluid::rounded(state.time, 15), name});
-        write_vtk_series();
-    }
-
-    // cells.pvd listing every VTK file of vtk_steps_.
-    void write_vtk_series() {
-        otfluid::write_file_atomically(folder_ / run_entry::vtk / run_entry::vtk_series, otfluid::vtk_collection(vtk_steps_));
-        summary_.vtk_files = static_cast<int>(vtk_steps_.size());
-    }
-
-    void write_dump() {
-        const long step = stepper_->state().step;
-        otfluid::write_state_dump(folder_ / run_entry::state / otfluid::state_dump_name(step),
-                                  otfluid::make_state_dump(*stepper_));
-        dumped_step_ = step;
-    }
-
-    // After a failure or an interruption: the stepper's state is the last good one (or the initial state
-    // whose solve failed); it is dumped unless it already is or has non-finite values.
-    void dump_last_state() {
-        if (!stepper_ || dumped_step_ == stepper_->state().step) return;
-        if (!otfluid::make_state_dump(*stepper_).complete_and_finite()) {
-            std::cerr << "otfluid-run: no state with a finite solve to dump\n";
-            return;
-        }
-        try {
-            write_dump();
-        } catch (const std::exception& e) {
-            std::cerr << "otfluid-run: " << e.what() << "\n";
-        }
+    void stop_sinks() {
+        for (const auto& sink : sinks_) sink->stopped(stepper_ ? &*stepper_ : nullptr, summary_);
     }
 
     void interrupted(int signal) {
@@ -418,7 +316,7 @@ private:
         interrupt_signal_ = signal;
         summary_.status = RunStatus::interrupted;
         summary_.interrupted_by = signal_name(signal);
-        dump_last_state();
+        stop_sinks();
     }
 
     void fail(const std::string& message) {
@@ -427,43 +325,6 @@ private:
         if (summary_.status != RunStatus::failed) {
             summary_.status = RunStatus::failed;
             summary_.failure = message;
-        }
-    }
-
-    void finish_gif() {
-        if (!gif_) return;
-        try {
-            summary_.gif_frames = gif_->frame_count();
-            gif_->finish();
-            summary_.gif = run_entry::gif;
-        } catch (const std::exception& e) {
-            std::cerr << "otfluid-run: " << e.what() << "\n";
-            summary_.gif.reset();
-            summary_.gif_frames = 0;
-        }
-    }
-
-    // Dumps this run's schedule would not have written (the final state of an earlier, shorter or
-    // interrupted run) are removed once a later dump exists: the folder then holds what an uninterrupted
-    // run would, plus the final state.
-    void tidy_dumps() {
-        const auto dumps = state_dumps(folder_);
-        if (dumps.empty() || dumps.back().first != summary_.steps_completed) return;
-        for (const auto& [step, file] : dumps) {
-            if (step == dumps.back().first || schedule_.dumps(step)) continue;
-            std::error_code error;
-            fs::remove(file, error);
-        }
-    }
-
-    // summary.json's dumps: those on disk, in step order, and the final state's.
-    void list_dumps() {
-        summary_.dumps.clear();
-        summary_.final_state.reset();
-        for (const auto& [step, file] : state_dumps(folder_)) {
-            const std::string name = std::string(run_entry::state) + "/" + file.filename().string();
-            summary_.dumps.push_back(name);
-            if (step == summary_.steps_completed) summary_.final_state = name;
         }
     }
 
@@ -478,15 +339,9 @@ private:
         }
         if (options_.quiet && summary_.ok()) return;
         std::vector<std::string> written;
-        for (const char* name : {run_entry::scene, run_entry::metrics}) if (fs::exists(folder_ / name, error)) written.emplace_back(name);
-        if (summary_.status == RunStatus::interrupted && summary_.final_state) written.push_back(*summary_.final_state);
-        else if (!summary_.dumps.empty()) written.push_back(std::string(run_entry::state) + "/");
-        if (summary_.frame_count > 0 && fs::exists(folder_ / run_entry::frames, error))
-            written.push_back(std::string(run_entry::frames) + "/ (" + std::to_string(summary_.frame_count) + ")");
-        if (summary_.gif && fs::exists(folder_ / run_entry::gif, error))
-            written.push_back(std::string(run_entry::gif) + " (" + std::to_string(summary_.gif_frames) + " frames)");
-        if (summary_.vtk_files > 0 && fs::exists(folder_ / run_entry::vtk, error))
-            written.push_back(std::string(run_entry::vtk) + "/ (" + std::to_string(summary_.vtk_files) + ")");
+        if (fs::exists(folder_ / run_entry::scene, error)) written.emplace_back(run_entry::scene);
+        for (const auto& sink : sinks_)
+            if (std::optional<std::string> files = sink->written(summary_)) written.push_back(std::move(*files));
         if (fs::exists(folder_ / run_entry::summary, error)) written.emplace_back(run_entry::summary);
         const std::string where = folder_.string() + "/ (" + joined(written) + ")";
         switch (summary_.status) {
@@ -509,18 +364,13 @@ private:
 
     const RunOptions& options_;
     otfluid::SceneDef scene_;
-    OutputSchedule schedule_;
     fs::path folder_;
     Clock::time_point started_;
+    SinkContext context_;
+    std::vector<std::unique_ptr<OutputSink>> sinks_;
     std::optional<otfluid::Stepper> stepper_;
     Progress progress_;
-    otfluid::RenderDef render_;
-    int gif_delay_ = 0;
-    std::unique_ptr<otfluid::GifWriter> gif_;
-    std::vector<otfluid::VtkTimeStep> vtk_steps_;
-    std::optional<MetricsFile> metrics_;
     RunSummary summary_;
-    long dumped_step_ = -1;
     int interrupt_signal_ = 0;
 };
 
@@ -584,8 +434,6 @@ int resume_run(const RunOptions& options, Clock::time_point started) {
                       << point.step << " of " << scene.simulation.steps << ")\n";
         start.stepper = std::move(*point.stepper);
         start.state = otfluid::state_from_dump(*point.dump, scene.fluids.size());
-        if (point.gif_source) start.gif = continue_animation(folder, scene, point);
-        remove_frames_after(folder, point.frames);
     } else {
         if (!options.quiet) std::cerr << "otfluid-run: no state dump in " << folder.string() << "/: starting over\n";
         otfluid::Simulation simulation = set_up(scene, options);
@@ -594,11 +442,12 @@ int resume_run(const RunOptions& options, Clock::time_point started) {
         start.setup = simulation.setup;
         std::vector<std::string> entries;
         for (const char* name : run_entry::all) entries.emplace_back(name);
-        clear_run_folder(folder, entries, scene.output);
+        clear_run_folder(folder, entries);
     }
     start.resume = std::move(point);
     const InterruptHandlers signals;
     SceneRun run(options, scene, folder, started, start.state.step);
+    if (start.resume->from_dump()) run.prepare_resume(*start.resume);
     return run.execute(std::move(start), signals);
 }
 
@@ -689,7 +538,7 @@ int run_scene(const RunOptions& options) {
     // Checked again under the lock: another run may have started there meanwhile.
     const std::vector<std::string> earlier = check_run_folder(folder, "--out");
     refuse_earlier(earlier);
-    clear_run_folder(folder, earlier, scene.output);
+    clear_run_folder(folder, earlier);
     RunStart start;
     start.stepper = std::move(simulation.stepper);
     start.state = std::move(simulation.state);

@@ -7,10 +7,12 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <system_error>
 #include <iostream>
+#include <system_error>
+#include <type_traits>
 
 #include "json_writer.hpp"
+#include "otfluid/csv.hpp"
 #include "otfluid/error.hpp"
 #include "otfluid/files.hpp"
 #include "otfluid/format.hpp"
@@ -24,17 +26,47 @@ using otfluid::format_double;
 
 // Timings to the microsecond: more digits would only be noise.
 double to_microsecond(double ms) { return std::round(ms * 1000.0) / 1000.0; }
-std::string milliseconds(double ms) { return format_double(to_microsecond(ms)); }
 
-// The phases of a solve, as the metrics columns and the summary name them.
-template <class Profile, class Visitor>
-void visit_solve_phases(Profile& p, Visitor&& v) {
-    v("start_ms", p.start_ms);
-    v("jacobian_ms", p.jacobian_ms);
-    v("factorisation_ms", p.factorisation_ms);
-    v("linear_solve_ms", p.linear_solve_ms);
-    v("line_search_ms", p.line_search_ms);
-    v("diagram_ms", p.diagram_ms);
+// A time in milliseconds, written to the microsecond.
+struct Milliseconds {
+    double value = 0.0;
+};
+
+// Every column of a metrics row with its value, in order: the one list that the header, the lines and the
+// finiteness check share (docs/cli.md describes each column).
+template <class Visitor>
+void visit_metrics_columns(const MetricsRow& row, const MetricsColumns& columns, Visitor&& v) {
+    v("step", row.step);
+    v("time", row.time);
+    v("solver", row.solver);
+    v("diagram_evaluations", row.diagram_evaluations);
+    v("substeps", row.substeps);
+    v("max_relative_area_error", row.max_relative_area_error);
+    v("fluid_volume", row.fluid_volume);
+    v("kinetic_energy", row.energies.kinetic);
+    v("potential_energy", row.energies.potential);
+    v("spring_energy", row.energies.spring);
+    v("total_energy", row.energies.total());
+    v("com_x", row.centre_of_mass.x);
+    v("com_y", row.centre_of_mass.y);
+    v("solve_ms", Milliseconds{row.profile.solve_ms});
+    v("integrate_ms", Milliseconds{row.profile.integrate_ms});
+    v("walls_ms", Milliseconds{row.profile.walls_ms});
+    v("predict_ms", Milliseconds{row.profile.predict_ms});
+    v("output_ms", Milliseconds{row.output_ms});
+    otfluid::visit_ot_profile_phases([&](std::string_view name, auto member) {
+        v("solve_" + std::string(name), Milliseconds{row.profile.solve.*member});
+    });
+    if (columns.interior_air) {
+        const otfluid::InteriorAirReport& air = row.interior_air;
+        v("isolated_cells", air.isolated_cells);
+        v("surface_cells", air.surface_cells);
+        v("air_pockets", air.air_pockets);
+        v("interior_air", air.interior_air);
+        v("fluid_fraction", air.fluid_fraction());
+    }
+    for (std::size_t k = 0; k < columns.extra.size(); ++k)
+        v(columns.extra[k], k < row.extra.size() ? row.extra[k] : 0.0);
 }
 
 std::string clock_text(double seconds) {
@@ -70,13 +102,20 @@ std::string duration_text(double ms) {
 
 bool MetricsRow::finite() const {
     bool all = true;
-    for (const double v : {time, max_relative_area_error, fluid_volume, energies.kinetic, energies.potential,
-                           energies.spring, energies.total(), centre_of_mass.x, centre_of_mass.y, profile.solve_ms,
-                           profile.integrate_ms, profile.walls_ms, profile.predict_ms, output_ms,
-                           interior_air.interior_air, interior_air.fluid_fraction()})
-        all = all && std::isfinite(v);
-    visit_solve_phases(profile.solve, [&](std::string_view, double v) { all = all && std::isfinite(v); });
+    MetricsColumns every{.interior_air = true, .extra = {}};
+    every.extra.resize(extra.size());
+    visit_metrics_columns(*this, every, [&](std::string_view, const auto& value) {
+        using Value = std::remove_cvref_t<decltype(value)>;
+        if constexpr (std::is_same_v<Value, double>) all = all && std::isfinite(value);
+        else if constexpr (std::is_same_v<Value, Milliseconds>) all = all && std::isfinite(value.value);
+    });
     return all;
+}
+
+MetricsColumns metrics_columns(const otfluid::SceneDef& scene) {
+    MetricsColumns columns;
+    columns.interior_air = scene.output.interior_air;
+    return columns;
 }
 
 MetricsRow measure(const otfluid::Stepper& stepper, const otfluid::StepReport& report, const otfluid::SceneDef& scene) {
@@ -97,31 +136,36 @@ MetricsRow measure(const otfluid::Stepper& stepper, const otfluid::StepReport& r
     return row;
 }
 
-std::string MetricsFile::header(bool interior_air) {
-    std::string text =
-        "step,time,solver,diagram_evaluations,substeps,max_relative_area_error,fluid_volume,kinetic_energy,"
-        "potential_energy,spring_energy,total_energy,com_x,com_y,solve_ms,integrate_ms,walls_ms,predict_ms,output_ms";
-    const otfluid::OtProfile phases;
-    visit_solve_phases(phases, [&](std::string_view name, double) {
-        text += ",solve_";
-        text += name;
-    });
-    if (interior_air) text += ",isolated_cells,surface_cells,air_pockets,interior_air,fluid_fraction";
-    return text;
+std::string MetricsFile::header(const MetricsColumns& columns) {
+    otfluid::CsvWriter csv;
+    visit_metrics_columns(MetricsRow{}, columns, [&](std::string_view name, const auto&) { csv.cell(name); });
+    return csv.take();
 }
 
-MetricsFile::MetricsFile(const std::filesystem::path& file, bool interior_air)
-    : file_(file), interior_air_(interior_air), out_(file, std::ios::binary | std::ios::trunc) {
-    out_ << header(interior_air) << '\n' << std::flush;
+MetricsFile::MetricsFile(const std::filesystem::path& file, const otfluid::SceneDef& scene)
+    : file_(file), columns_(metrics_columns(scene)), out_(file, std::ios::binary | std::ios::trunc) {
+    out_ << header(columns_) << '\n' << std::flush;
     if (!out_) throw otfluid::Error("cannot write " + file_.string());
 }
 
-MetricsFile::MetricsFile(const std::filesystem::path& file, std::uintmax_t keep_bytes, bool interior_air)
-    : file_(file), interior_air_(interior_air) {
+MetricsFile::MetricsFile(const std::filesystem::path& file, std::uintmax_t keep_bytes, const otfluid::SceneDef& scene)
+    : file_(file), columns_(metrics_columns(scene)) {
     std::error_code error;
     std::filesystem::resize_file(file, keep_bytes, error);
     if (error) throw otfluid::Error("cannot cut " + file_.string() + ": " + error.message());
     out_.open(file, std::ios::binary | std::ios::app);
+    if (!out_) throw otfluid::Error("cannot write " + file_.string());
+}
+
+void MetricsFile::append(const MetricsRow& row) {
+    otfluid::CsvWriter csv;
+    visit_metrics_columns(row, columns_, [&](std::string_view, const auto& value) {
+        if constexpr (std::is_same_v<std::remove_cvref_t<decltype(value)>, Milliseconds>) csv.cell(to_microsecond(value.value));
+        else csv.cell(value);
+    });
+    csv.end_line();
+    // One write and a flush per line: a reader (or a run killed half-way) never sees half a row.
+    out_ << csv.text() << std::flush;
     if (!out_) throw otfluid::Error("cannot write " + file_.string());
 }
 
@@ -140,16 +184,21 @@ std::vector<std::string_view> comma_separated(std::string_view line) {
 
 }  // namespace
 
-MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_step, bool interior_air) {
+MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_step, const otfluid::SceneDef& scene) {
     const std::string text = otfluid::read_text_file(file, "metrics file", otfluid::max_data_file_bytes);
     const std::string name = file.string();
-    const std::string columns = MetricsFile::header(interior_air);
+    const std::string columns = MetricsFile::header(metrics_columns(scene));
     const std::string expected = columns + "\n";
     if (text.compare(0, expected.size(), expected) != 0)
         throw otfluid::Error(name + ":1: not the header this version of otfluid writes for this scene (" + columns + ")");
     const std::vector<std::string_view> header = comma_separated(columns);
     const auto at = [&](std::string_view column) {
         return static_cast<std::size_t>(std::find(header.begin(), header.end(), column) - header.begin());
+    };
+    // A cell as found, cut for the message: an edited file may hold anything.
+    const auto shown = [](std::string_view cell) {
+        constexpr std::size_t most = 40;
+        return "\"" + std::string(cell.substr(0, most)) + (cell.size() > most ? "…" : "") + "\"";
     };
     MetricsPrefix prefix;
     prefix.bytes = expected.size();
@@ -164,22 +213,22 @@ MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_s
         if (cells.size() != header.size())
             throw otfluid::Error(where + "expected " + std::to_string(header.size()) + " cells, found " +
                                  std::to_string(cells.size()));
-        // Only the columns a resumed run needs (the summary's totals) are read, by name.
-        const auto number = [&](std::string_view column) {
-            const std::string_view cell = cells[at(column)];
+        const auto parse = [&](std::size_t c) {
+            const std::string_view cell = cells[c];
             double value = 0.0;
             const auto [stop, failure] = std::from_chars(cell.data(), cell.data() + cell.size(), value);
             if (failure != std::errc{} || stop != cell.data() + cell.size() || !std::isfinite(value))
-                throw otfluid::Error(where + "column \"" + std::string(column) + "\": \"" + std::string(cell) +
-                                     "\" is not a finite number");
+                throw otfluid::Error(where + "column \"" + std::string(header[c]) + "\": " + shown(cell) +
+                                     " is not a finite number");
             return value;
         };
+        const auto number = [&](std::string_view column) { return parse(at(column)); };
         // A whole number in [0, most], checked before it is converted.
         const auto whole = [&](std::string_view column, double most) {
             const double value = number(column);
             if (!(value >= 0.0 && value <= most && value == std::floor(value)))
-                throw otfluid::Error(where + "column \"" + std::string(column) + "\": \"" +
-                                     std::string(cells[at(column)]) + "\" is not a count");
+                throw otfluid::Error(where + "column \"" + std::string(column) + "\": " + shown(cells[at(column)]) +
+                                     " is not a count");
             return value;
         };
         MetricsRow row;
@@ -189,11 +238,15 @@ MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_s
                                  std::to_string(previous));
         if (row.step > last_step) break;
         previous = row.step;
-        const std::string solver(cells[at("solver")]);
+        // Every cell is checked, not only those the summary's totals read: a row edited by hand is refused
+        // rather than carried into the resumed run's file.
+        for (std::size_t c = 0; c < header.size(); ++c)
+            if (header[c] != "solver") (void)parse(c);
+        const std::string_view solver = cells[at("solver")];
         try {
-            row.solver = otfluid::to_string(otfluid::parse_name<otfluid::OtMethod>(solver));
+            row.solver = otfluid::to_string(otfluid::parse_name<otfluid::OtMethod>(std::string(solver)));
         } catch (const otfluid::Error&) {
-            throw otfluid::Error(where + "column \"solver\": \"" + solver + "\" is not an OT method");
+            throw otfluid::Error(where + "column \"solver\": " + shown(solver) + " is not an OT method");
         }
         row.time = number("time");
         row.diagram_evaluations = static_cast<int>(whole("diagram_evaluations", 2147483647.0));
@@ -204,7 +257,9 @@ MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_s
         row.profile.predict_ms = number("predict_ms");
         row.substeps = static_cast<int>(whole("substeps", 2147483647.0));
         row.output_ms = number("output_ms");
-        visit_solve_phases(row.profile.solve, [&](std::string_view name, double& ms) { ms = number("solve_" + std::string(name)); });
+        otfluid::visit_ot_profile_phases([&](std::string_view phase, auto member) {
+            row.profile.solve.*member = number("solve_" + std::string(phase));
+        });
         prefix.rows.push_back(row);
         prefix.bytes = end + 1;
         begin = end + 1;
@@ -235,36 +290,6 @@ void RunSummary::count(const MetricsRow& row) {
     t.solve += row.profile.solve;
 }
 
-void MetricsFile::append(const MetricsRow& row) {
-    std::string line = std::to_string(row.step);
-    for (const std::string& cell :
-         {format_double(row.time), std::string(row.solver), std::to_string(row.diagram_evaluations),
-          std::to_string(row.substeps), format_double(row.max_relative_area_error), format_double(row.fluid_volume),
-          format_double(row.energies.kinetic), format_double(row.energies.potential),
-          format_double(row.energies.spring), format_double(row.energies.total()), format_double(row.centre_of_mass.x),
-          format_double(row.centre_of_mass.y), milliseconds(row.profile.solve_ms), milliseconds(row.profile.integrate_ms),
-          milliseconds(row.profile.walls_ms), milliseconds(row.profile.predict_ms), milliseconds(row.output_ms)}) {
-        line += ',';
-        line += cell;
-    }
-    visit_solve_phases(row.profile.solve, [&](std::string_view, double ms) {
-        line += ',';
-        line += milliseconds(ms);
-    });
-    const otfluid::InteriorAirReport& air = row.interior_air;
-    if (interior_air_)
-        for (const std::string& cell : {std::to_string(air.isolated_cells), std::to_string(air.surface_cells),
-                                    std::to_string(air.air_pockets), format_double(air.interior_air),
-                                    format_double(air.fluid_fraction())}) {
-        line += ',';
-        line += cell;
-    }
-    line += '\n';
-    // One write and a flush per line: a reader (or a run killed half-way) never sees half a row.
-    out_ << line << std::flush;
-    if (!out_) throw otfluid::Error("cannot write " + file_.string());
-}
-
 std::string summary_json(const RunSummary& s) {
     const auto optional_string = [](JsonObject& o, std::string_view key, const std::optional<std::string>& text) {
         if (text) o.string(key, *text);
@@ -280,8 +305,8 @@ std::string summary_json(const RunSummary& s) {
         .number("walls_ms", to_microsecond(s.totals.walls_ms))
         .number("predict_ms", to_microsecond(s.totals.predict_ms))
         .number("output_ms", to_microsecond(s.totals.output_ms));
-    visit_solve_phases(s.totals.solve, [&](std::string_view name, double ms) {
-        timings.number("solve_" + std::string(name), to_microsecond(ms));
+    otfluid::visit_ot_profile_phases([&](std::string_view name, auto member) {
+        timings.number("solve_" + std::string(name), to_microsecond(s.totals.solve.*member));
     });
     JsonObject outputs;
     outputs.string("folder", s.folder).string("scene", s.scene_file).string("metrics", s.metrics)

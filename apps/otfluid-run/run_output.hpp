@@ -31,10 +31,20 @@ struct MetricsRow {
     otfluid::Vec2 centre_of_mass;     // weighted by the masses ρ_i λ_i
     otfluid::StepProfile profile;
     double output_ms = 0.0;           // frame and dump of this step
-    otfluid::InteriorAirReport interior_air;  // the last columns (docs/cli.md): air opened inside the fluid
+    otfluid::InteriorAirReport interior_air;  // the interior-air columns (docs/cli.md): air opened inside the fluid
+    std::vector<double> extra;        // the values of MetricsColumns::extra, in order
 
     bool finite() const;              // only finite rows are written
 };
+
+// Which columns a scene's metrics.csv has besides the fixed ones: the interior air's (output.interior_air),
+// then extra columns of plain numbers (a new measurement adds its names here and its values to
+// MetricsRow::extra in measure()).
+struct MetricsColumns {
+    bool interior_air = false;
+    std::vector<std::string> extra;
+};
+MetricsColumns metrics_columns(const otfluid::SceneDef& scene);
 
 // The row of the stepper's current state, from the report of the step (or initial solve) that made it.
 MetricsRow measure(const otfluid::Stepper& stepper, const otfluid::StepReport& report, const otfluid::SceneDef& scene);
@@ -46,29 +56,29 @@ otfluid::InteriorAirReport measure_interior_air(const otfluid::Stepper& stepper)
 // metrics.csv: the header when opened, then one complete, flushed line per append. Throws otfluid::Error.
 class MetricsFile {
 public:
-    // `interior_air`: the five interior-air columns at the end (output.interior_air).
-    MetricsFile(const std::filesystem::path& file, bool interior_air);
+    MetricsFile(const std::filesystem::path& file, const otfluid::SceneDef& scene);
     // An existing file cut to its first `keep_bytes` (the header and the rows a resumed run keeps), then
     // appended to.
-    MetricsFile(const std::filesystem::path& file, std::uintmax_t keep_bytes, bool interior_air);
+    MetricsFile(const std::filesystem::path& file, std::uintmax_t keep_bytes, const otfluid::SceneDef& scene);
     void append(const MetricsRow& row);
-    static std::string header(bool interior_air);
+    static std::string header(const MetricsColumns& columns);
 
 private:
     std::filesystem::path file_;
-    bool interior_air_ = false;
+    MetricsColumns columns_;
     std::ofstream out_;
 };
 
 // The rows of an existing metrics.csv up to step `last_step`, and the bytes they take with the header
 // (where a resumed run cuts the file). Rows after it, and a last line cut short by a killed run, are
-// not read. Throws otfluid::Error naming the file and line if the header is not this version's, or a row
-// before `last_step` is malformed or out of order.
+// not read. Throws otfluid::Error naming the file, line and column if the header is not this version's for
+// the scene, or a row before `last_step` is malformed (a cell that is not a finite number, in any column but
+// the solver's) or out of order.
 struct MetricsPrefix {
     std::vector<MetricsRow> rows;
     std::uintmax_t bytes = 0;
 };
-MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_step, bool interior_air);
+MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_step, const otfluid::SceneDef& scene);
 
 // Which steps get a frame and a dump: a frame every frame_every steps and at the last step, a dump every
 // dump_every steps (none with 0) and at the last step.

@@ -10,6 +10,7 @@
 #include <iostream>
 #include <string>
 #include <system_error>
+#include <type_traits>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -167,20 +168,15 @@ bool result_is_finite(const otfluid::OtResult& result, std::size_t n) {
 }
 
 std::string format_result(const SolveInput& in, const otfluid::OtResult& result) {
-    std::string out;
-    if (in.def.free_surface) out += "# free_surface=true\n";
-    out += "x,y,weight,area,centroid_x,centroid_y,target_area\n";
+    otfluid::CsvWriter csv;
+    if (in.def.free_surface) csv.comment("free_surface", "true");
+    csv.cells({"x", "y", "weight", "area", "centroid_x", "centroid_y", "target_area"}).end_line();
     for (std::size_t i = 0; i < in.sites.size(); ++i) {
         const otfluid::Cell& c = result.diagram.cells[i];
-        const double row[] = {in.sites[i].x, in.sites[i].y, result.weights[i], c.area, c.centroid.x, c.centroid.y,
-                              in.targets[i]};
-        for (std::size_t k = 0; k < std::size(row); ++k) {
-            if (k > 0) out += ',';
-            out += format_double(row[k]);
-        }
-        out += '\n';
+        csv.cell(in.sites[i].x).cell(in.sites[i].y).cell(result.weights[i]).cell(c.area).cell(c.centroid.x)
+            .cell(c.centroid.y).cell(in.targets[i]).end_line();
     }
-    return out;
+    return csv.take();
 }
 
 std::string describe(const otfluid::OtResult& result) {
@@ -193,10 +189,10 @@ std::string summary_json(const SolveOptions& options, const SolveInput& in, cons
                          bool written) {
     JsonObject profile;
     const otfluid::OtProfile& p = result.profile;
-    profile.number("start_ms", p.start_ms).number("jacobian_ms", p.jacobian_ms)
-        .number("factorisation_ms", p.factorisation_ms).number("linear_solve_ms", p.linear_solve_ms)
-        .number("line_search_ms", p.line_search_ms).number("diagram_ms", p.diagram_ms).number("total_ms", p.total_ms)
-        .integer("rejected_steps", p.rejected_steps);
+    otfluid::visit_ot_profile_fields([&](std::string_view name, auto member) {
+        if constexpr (std::is_same_v<std::remove_cvref_t<decltype(p.*member)>, int>) profile.integer(name, p.*member);
+        else profile.number(name, p.*member);
+    });
     JsonObject summary;
     summary.string("otfluid_version", otfluid::version_string)
         .string("status", otfluid::to_string(result.status))

@@ -1,4 +1,4 @@
-// The CSV reader. Numbers are read with std::from_chars (locale-independent, no silent partial parses);
+// The CSV reader and writer. Numbers are read with std::from_chars (locale-independent, no silent partial parses);
 // written by format_double in the shortest form that reads back bit for bit, a state dumped to CSV and read
 // again is the same state.
 #include "otfluid/csv.hpp"
@@ -147,6 +147,48 @@ CsvTable parse_csv(std::string_view text, const std::filesystem::path& file) {
         table.line_numbers.push_back(static_cast<int>(index + 1));
     }
     return table;
+}
+
+CsvWriter& CsvWriter::raw(std::string_view cell) {
+    if (line_started_) text_ += ',';
+    text_ += cell;
+    line_started_ = true;
+    return *this;
+}
+
+CsvWriter& CsvWriter::cell(std::string_view text) {
+    if (text.find_first_of(",\"\r\n") != std::string_view::npos)
+        throw Error("CSV cell " + in_quotes(text.substr(0, 80)) + ": a comma, quote or line break cannot be written");
+    return raw(text);
+}
+
+CsvWriter& CsvWriter::cell(double value) { return raw(format_double(value)); }
+
+CsvWriter& CsvWriter::cells(std::initializer_list<std::string_view> texts) {
+    for (const std::string_view text : texts) cell(text);
+    return *this;
+}
+
+CsvWriter& CsvWriter::comment(std::string_view key, std::string_view value) {
+    text_ += "# ";
+    text_ += key;
+    text_ += '=';
+    text_ += value;
+    text_ += '\n';
+    return *this;
+}
+
+CsvWriter& CsvWriter::end_line() {
+    text_ += '\n';
+    line_started_ = false;
+    return *this;
+}
+
+std::string CsvWriter::take() {
+    std::string text = std::move(text_);
+    text_.clear();
+    line_started_ = false;
+    return text;
 }
 
 }  // namespace otfluid

@@ -224,50 +224,31 @@ StateDump make_state_dump(const Stepper& stepper) {
 std::string format_state_dump(const StateDump& dump) {
     if (!dump.complete_and_finite())
         throw Error("state dump: some values are missing or not finite (a failed solve cannot be dumped)");
-    std::string out;
-    out.reserve(160 * (dump.size() + 1));
-    if (dump.free_surface) out += "# free_surface=true\n";
+    CsvWriter csv;
+    if (dump.free_surface) csv.comment("free_surface", "true");
     // The state's scalars as "# name=value" lines.
     visit_state_fields(dump.state, Overloaded{[](std::string_view, std::string_view, const std::vector<Vec2>&) {},
                                               [&](std::string_view name, const auto& field) {
                                                   using Field = std::remove_cvref_t<decltype(field)>;
                                                   if constexpr (std::is_integral_v<Field>)
-                                                      out += "# " + std::string(name) + "=" + std::to_string(field) + "\n";
+                                                      csv.comment(name, std::to_string(field));
                                                   else if constexpr (std::is_floating_point_v<Field>)
-                                                      out += "# " + std::string(name) + "=" + format_double(field) + "\n";
+                                                      csv.comment(name, format_double(field));
                                               }});
-    const std::vector<std::string_view> names = column_names(dump.state);
-    for (std::size_t c = 0; c < names.size(); ++c) {
-        if (c > 0) out += ',';
-        out += names[c];
-    }
-    out += '\n';
-    const auto cell = [&out](double value) {
-        out += ',';
-        out += format_double(value);
-    };
+    for (const std::string_view name : column_names(dump.state)) csv.cell(name);
+    csv.end_line();
     for (std::size_t i = 0; i < dump.size(); ++i) {
-        out += std::to_string(i);
+        csv.cell(i);
         visit_state_fields(dump.state, Overloaded{[&](std::string_view, std::string_view, const std::vector<Vec2>& field) {
-                                                      cell(field[i].x);
-                                                      cell(field[i].y);
+                                                      csv.cell(field[i].x).cell(field[i].y);
                                                   },
                                                   [&](std::string_view, const auto& field) {
                                                       using Field = std::remove_cvref_t<decltype(field)>;
-                                                      if constexpr (std::is_same_v<Field, std::vector<int>>) {
-                                                          out += ',';
-                                                          out += std::to_string(field[i]);
-                                                      } else if constexpr (is_per_particle<Field>) {
-                                                          cell(field[i]);
-                                                      }
+                                                      if constexpr (is_per_particle<Field>) csv.cell(field[i]);
                                                   }});
-        cell(dump.areas[i]);
-        cell(dump.centroids[i].x);
-        cell(dump.centroids[i].y);
-        cell(dump.target_areas[i]);
-        out += '\n';
+        csv.cell(dump.areas[i]).cell(dump.centroids[i].x).cell(dump.centroids[i].y).cell(dump.target_areas[i]).end_line();
     }
-    return out;
+    return csv.take();
 }
 
 void write_state_dump(const std::filesystem::path& file, const StateDump& dump) {

@@ -109,18 +109,32 @@ struct OtProfile {
     int rejected_steps = 0;         // Newton: line-search trials that were not accepted
 
     // Field by field: the profile of several solves (a time step's sub-steps).
-    OtProfile& operator+=(const OtProfile& other) {
-        start_ms += other.start_ms;
-        jacobian_ms += other.jacobian_ms;
-        factorisation_ms += other.factorisation_ms;
-        linear_solve_ms += other.linear_solve_ms;
-        line_search_ms += other.line_search_ms;
-        diagram_ms += other.diagram_ms;
-        total_ms += other.total_ms;
-        rejected_steps += other.rejected_steps;
-        return *this;
-    }
+    OtProfile& operator+=(const OtProfile& other);
 };
+
+// The one list of OtProfile's fields: v(name, member pointer) for the six phases in the order of the
+// metrics columns and the JSON keys, then, with visit_ot_profile_fields, total_ms and rejected_steps.
+// The summary, metrics.csv, `solve --json`, the benchmark and += all go through it.
+template <class Visitor>
+void visit_ot_profile_phases(Visitor&& v) {
+    v("start_ms", &OtProfile::start_ms);
+    v("jacobian_ms", &OtProfile::jacobian_ms);
+    v("factorisation_ms", &OtProfile::factorisation_ms);
+    v("linear_solve_ms", &OtProfile::linear_solve_ms);
+    v("line_search_ms", &OtProfile::line_search_ms);
+    v("diagram_ms", &OtProfile::diagram_ms);
+}
+template <class Visitor>
+void visit_ot_profile_fields(Visitor&& v) {
+    visit_ot_profile_phases(v);
+    v("total_ms", &OtProfile::total_ms);
+    v("rejected_steps", &OtProfile::rejected_steps);
+}
+
+inline OtProfile& OtProfile::operator+=(const OtProfile& other) {
+    visit_ot_profile_fields([&](const char*, auto member) { this->*member += other.*member; });
+    return *this;
+}
 
 struct [[nodiscard]] OtResult {
     OtStatus status = OtStatus::failed;
