@@ -286,6 +286,67 @@ TEST_CASE("otfluid-run: output.interior_air adds the interior-air columns and ch
     }
 }
 
+TEST_CASE("otfluid-run: the stability warning printed on stderr is summary.json's warning", "[cli]") {
+    const fs::path folder = scratch_folder("stability-warning");
+    // ω dt = dt / (ε √ρ) = 0.03 / 0.0093 = 3.2, far above the stable ω dt = 1.
+    const Outcome unstable = run_app(folder, small_drop + " --steps 2 --no-frames --no-gif --set simulation.dt=0.03 --out fast");
+    const std::string prefix = "otfluid-run: warning: ";
+    std::string printed;
+    for (const std::string& line : lines_of(unstable.err))
+        if (line.starts_with(prefix) && line.find("ω dt") != std::string::npos) printed = line.substr(prefix.size());
+    REQUIRE_FALSE(printed.empty());
+    CHECK_THAT(read_text(folder / "fast" / "summary.json"), Contains("\"warning\": " + otfluid::quoted_string(printed)));
+    REQUIRE(run_app(folder, small_drop + " --steps 2 --no-frames --no-gif --out slow").code == 0);
+    CHECK_THAT(read_text(folder / "slow" / "summary.json"), Contains("\"warning\": null"));
+}
+
+TEST_CASE("otfluid-run --print-preset prints a scene file that runs as the preset does", "[cli]") {
+    const fs::path folder = scratch_folder("print-preset");
+    for (const std::string& name : otfluid::preset_names()) {
+        INFO(name);
+        const Outcome printed = run_app(folder, "--print-preset " + name);
+        REQUIRE(printed.code == 0);
+        write_text(folder / (name + ".toml"), printed.out);
+        CHECK(otfluid::to_toml(otfluid::load_scene(folder / (name + ".toml"))) == otfluid::to_toml(otfluid::preset_scene(name)));
+    }
+    const Outcome unknown = run_app(folder, "--print-preset nope");
+    CHECK(unknown.code == 2);
+    CHECK_THAT(unknown.err, Contains("unknown preset \"nope\""));
+}
+
+TEST_CASE("otfluid-run: a folder name that is not UTF-8 gives valid JSON, its bad bytes as U+FFFD", "[cli]") {
+    const fs::path folder = scratch_folder("not-utf8");
+    write_sites(folder / "sites.csv", 30, 4);
+    // printf's octal escapes: the bytes 0xFF and 0xC3 (a lead byte without its continuation).
+    const std::string name = "\"$(printf 'run\\377\\303x')\"";
+    REQUIRE(run_app(folder, small_drop + " --steps 1 --no-frames --no-gif --out " + name).code == 0);
+    REQUIRE(run_app(folder, "solve --sites sites.csv --out " + name + ".csv --json summary.json").code == 0);
+    for (const fs::path& json : {folder / "run\xFF\xC3x" / "summary.json", folder / "summary.json"}) {
+        INFO(json);
+        const std::string text = read_text(json);
+        CHECK(text.find('\xFF') == std::string::npos);
+        CHECK_THAT(text, Contains("run\xEF\xBF\xBD\xEF\xBF\xBDx"));
+    }
+}
+
+TEST_CASE("otfluid-run: plain runs into the default folder replace a finished run, never an unfinished one", "[cli]") {
+    const fs::path folder = scratch_folder("default-folder");
+    const std::string run = small_drop + " --no-frames --no-gif";
+    REQUIRE(run_app(folder, run + " --steps 2").code == 0);
+    const Outcome again = run_app(folder, run + " --steps 3");
+    REQUIRE(again.code == 0);
+    CHECK(read_metrics(folder / "otfluid-out" / "metrics.csv").rows.size() == 4);
+    // Given --out, the same folder is refused as before.
+    CHECK(run_app(folder, run + " --steps 3 --out otfluid-out").code == 2);
+    // A run that did not reach its last step (here: failed) is kept.
+    REQUIRE(run_app(folder, run + " --steps 5 --set simulation.dt=0.5 --overwrite").code == 1);
+    const std::string failed = read_text(folder / "otfluid-out" / "metrics.csv");
+    const Outcome refused = run_app(folder, run + " --steps 2");
+    CHECK(refused.code == 2);
+    CHECK_THAT(refused.err, Contains("already holds a run"));
+    CHECK(read_text(folder / "otfluid-out" / "metrics.csv") == failed);
+}
+
 TEST_CASE("otfluid-run: an output folder holding a run is refused unless --overwrite", "[cli]") {
     const fs::path folder = scratch_folder("overwrite");
     REQUIRE(run_app(folder, small_drop + " --steps 1 --image-size 32 --out out").code == 0);

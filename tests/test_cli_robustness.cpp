@@ -23,6 +23,7 @@
 #include "cli_support.hpp"
 #include "otfluid/error.hpp"
 #include "otfluid/render.hpp"
+#include "otfluid/scene.hpp"
 #include "otfluid/state_io.hpp"
 #include "support.hpp"
 
@@ -166,9 +167,9 @@ void as_killed(const fs::path& finished, const fs::path& copy, long dump, int fr
 
 }  // namespace
 
-TEST_CASE("SIGINT and SIGTERM end a run between steps with its final state, a playable animation and exit 130 or 143", "[cli][robustness]") {
-    for (const int signal : {SIGINT, SIGTERM}) {
-        const std::string name = signal == SIGINT ? "SIGINT" : "SIGTERM";
+TEST_CASE("SIGINT, SIGTERM and SIGHUP end a run between steps with its final state, a playable animation and exit 128 + the signal", "[cli][robustness]") {
+    for (const int signal : {SIGINT, SIGTERM, SIGHUP}) {
+        const std::string name = signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : "SIGHUP";
         DYNAMIC_SECTION(name) {
             const fs::path folder = scratch_folder("signal-" + name);
             const pid_t pid = spawn_app(folder, small_run + " --steps 100000 --out run");
@@ -208,6 +209,41 @@ TEST_CASE("SIGINT and SIGTERM end a run between steps with its final state, a pl
             require_same_run(folder / "whole", run);
         }
     }
+}
+
+TEST_CASE("a second signal ends the run at once, and the folder still resumes", "[cli][robustness]") {
+    const fs::path folder = scratch_folder("second-signal");
+    const pid_t pid = spawn_app(folder, small_run + " --steps 100000 --out run");
+    wait_for_rows(folder / "run" / "metrics.csv", 12, pid);
+    REQUIRE(::kill(pid, SIGINT) == 0);
+    REQUIRE(::kill(pid, SIGTERM) == 0);
+    const int status = wait_for(pid);
+    // Ended by SIGTERM's default action: no summary, as a kill -9 would leave it.
+    REQUIRE(WIFSIGNALED(status));
+    CHECK(WTERMSIG(status) == SIGTERM);
+    CHECK_FALSE(fs::exists(folder / "run" / "summary.json"));
+    std::string last_dump;
+    for (const std::string& file : files_under(folder / "run"))
+        if (file.starts_with("state/step_")) last_dump = file;
+    REQUIRE_FALSE(last_dump.empty());
+    const long k = otfluid::read_state_dump(folder / "run" / last_dump).state.step;
+    const std::string steps = " --steps " + std::to_string(k + 5);
+    REQUIRE(run_app(folder, "--resume run --quiet" + steps).code == 0);
+    REQUIRE(run_app(folder, small_run + steps + " --quiet --out whole").code == 0);
+    require_same_run(folder / "whole", folder / "run");
+}
+
+TEST_CASE("a pipe closed under the run ends it as a signal would: interrupted, resumable", "[cli][robustness]") {
+    const fs::path folder = scratch_folder("broken-pipe");
+    // The progress lines (every 10% of the steps) go into a pipe that `head` closes after one byte.
+    const Outcome piped = run_app(folder, small_run + " --steps 300 --out run 2>&1 | head -c 1");
+    CHECK(piped.code == 0);
+    const std::string summary = read_text(folder / "run" / "summary.json");
+    CHECK_THAT(summary, Contains("\"status\": \"interrupted\"") && Contains("\"interrupted_by\": \"SIGPIPE\""));
+    CHECK(summary_integer(summary, "exit_code") == 128 + SIGPIPE);
+    REQUIRE(run_app(folder, "--resume run --quiet").code == 0);
+    REQUIRE(run_app(folder, small_run + " --steps 300 --quiet --out whole").code == 0);
+    require_same_run(folder / "whole", folder / "run");
 }
 
 TEST_CASE("a run killed at any moment resumes to the files of the uninterrupted run", "[cli][robustness]") {
@@ -307,11 +343,30 @@ TEST_CASE("a folder that cannot be resumed says why, exits 2 and is left as it w
         write_text(f / "scene.toml", text);
     });
 
+    // A metrics row edited by hand, in a column the totals do not read (issue 20).
+    const auto edit_cell = [](const fs::path& f, std::size_t line, const std::string& column, const std::string& value) {
+        std::vector<std::string> lines = lines_of(read_text(f / "metrics.csv"));
+        const std::vector<std::string> header = split(lines[0], ',');
+        std::vector<std::string> cells = split(lines[line - 1], ',');
+        cells[static_cast<std::size_t>(std::find(header.begin(), header.end(), column) - header.begin())] = value;
+        std::string text;
+        for (std::size_t k = 0; k < lines.size(); ++k) {
+            std::string row;
+            for (const std::string& cell : k + 1 == line ? cells : split(lines[k], ',')) row += (row.empty() ? "" : ",") + cell;
+            text += row + "\n";
+        }
+        write_text(f / "metrics.csv", text);
+    };
+    spoiled("nan-row", [&](const fs::path& f) { edit_cell(f, 6, "kinetic_energy", "nan"); });
+    spoiled("text-row", [&](const fs::path& f) { edit_cell(f, 12, "com_y", "abc"); });
+
     struct Case {
         std::string arguments;
         std::vector<std::string> message;
     };
     const std::vector<Case> cases = {
+        {"--resume nan-row --steps 30", {"metrics.csv:6: column \"kinetic_energy\": \"nan\" is not a finite number"}},
+        {"--resume text-row --steps 30", {"metrics.csv:12: column \"com_y\": \"abc\" is not a finite number"}},
         {"--resume missing", {"--resume missing: no such folder"}},
         {"--resume file.txt", {"is not a folder"}},
         {"--resume empty", {"holds no run to resume"}},
@@ -496,6 +551,32 @@ TEST_CASE("the audit's hostile inputs exit 2 with a message naming what is wrong
         {"solve --sites pipe.toml --out r.csv", {"not a regular file"}},
         {"solve --sites sites.csv --out ''", {"--out must name a file"}},
     };
+    // Velocity expressions (issue 20): a list where one value is meant, a NUL, a 200 000-character formula.
+    const std::string drop(otfluid::preset_text("drop"));
+    const auto with_velocity = [&](const std::string& name, const std::string& velocity) {
+        std::string text = drop;
+        text.replace(text.find("[[fluid]]"), 9, "[[fluid]]\nvelocity = " + velocity);
+        write_text(folder / name, text);
+    };
+    with_velocity("comma.toml", "[\"1, 2\", \"0\"]");
+    with_velocity("nul.toml", "[\"x\\u0000+1\", \"0\"]");
+    std::string long_sum = "1";
+    while (long_sum.size() < 200000) long_sum += "+x";
+    with_velocity("long.toml", "[\"" + long_sum + "\", \"0\"]");
+    const std::vector<Case> velocity_cases = {
+        {"comma.toml", {"comma.toml:", "\"1, 2\" is a list of 2 values", "one expression per component"}},
+        {"nul.toml", {"nul.toml:", "control character", "at character 2"}},
+        {"long.toml", {"long.toml:", "has 200001 characters, more than the 4096"}},
+    };
+    for (const Case& c : velocity_cases) {
+        INFO(c.arguments);
+        const Outcome outcome = run_app(folder, c.arguments + " --out out");
+        CHECK(outcome.code == 2);
+        for (const std::string& part : c.message) CHECK_THAT(outcome.err, Contains(part));
+        CHECK(outcome.err.size() < 1000);
+        CHECK(outcome.err.find('\0') == std::string::npos);
+        CHECK_FALSE(fs::exists(folder / "out"));
+    }
     for (const Case& c : cases) {
         INFO(c.arguments);
         const std::string out = c.arguments.starts_with("solve") ? "" : " --out out";

@@ -43,6 +43,7 @@ struct RunOptions {
     std::string scene_file;
     std::optional<std::string> preset;   // set by --preset, even to "" (which is no preset)
     bool list_presets = false;
+    std::optional<std::string> print_preset;   // --print-preset NAME: its scene file on stdout
     bool list_keys = false;
     std::string out = "otfluid-out";
     std::optional<std::string> resume;   // --resume DIR: continue the run in DIR (set even to "")

@@ -9,10 +9,12 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "interruption.hpp"
 #include "otfluid/error.hpp"
 #include "otfluid/version.hpp"
 
 int main(int argc, char** argv) {
+    otfluid_run::watch_broken_pipes();
     using namespace otfluid_run;
     CLI::App app{"otfluid-run: 2D free-surface fluids by semi-discrete optimal transport (Gallouet-Merigot).\n"
                  "Without a subcommand, runs a scene (a TOML file or a preset; default: the drop preset) into an "

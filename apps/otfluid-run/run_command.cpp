@@ -132,6 +132,33 @@ void clear_run_folder(const fs::path& folder, const std::vector<std::string>& en
     remove_temporary_files(folder);
 }
 
+// Whether the option was given on the command line.
+bool given(const RunOptions& options, std::string_view name) {
+    return std::any_of(options.options.begin(), options.options.end(),
+                       [&](const CLI::Option* option) { return option->get_name() == name && option->count() > 0; });
+}
+
+// Whether `folder` holds a run that ended as asked: its summary.json says "ok" and all its steps were done.
+bool holds_finished_run(const fs::path& folder) {
+    std::error_code error;
+    if (!holds_run(folder) || !fs::is_regular_file(folder / run_entry::summary, error)) return false;
+    std::string text;
+    try {
+        text = otfluid::read_text_file(folder / run_entry::summary, "summary file", otfluid::max_scene_file_bytes);
+    } catch (const Error&) {
+        return false;
+    }
+    const auto number_after = [&](const std::string& key) -> std::string {
+        const std::size_t at = text.find("\"" + key + "\": ");
+        if (at == std::string::npos) return {};
+        const std::size_t from = at + key.size() + 4;
+        return text.substr(from, text.find_first_of(",\n", from) - from);
+    };
+    const std::string requested = number_after("steps_requested");
+    return text.find("\"status\": \"ok\"") != std::string::npos && !requested.empty() &&
+           requested == number_after("steps_completed");
+}
+
 // Where the loop starts: a new run's initial state, or the point a resumed run goes on from.
 struct RunStart {
     otfluid::StepperDef stepper;
@@ -174,6 +201,8 @@ public:
     int execute(RunStart start, const InterruptHandlers& signals) {
         summary_.setup = start.setup;
         summary_.warning = start.setup.warning;
+        // What set_up printed (or, resumed, would have): the summary keeps every warning the run gave.
+        if (const std::string unstable = otfluid::stability_warning(scene_); !unstable.empty()) add_warning(unstable);
         try {
             open_outputs(start);
             run(std::move(start), signals);
@@ -461,6 +490,10 @@ void add_run_options(CLI::App& app, RunOptions& o) {
                "--preset", [&o](const std::string& name) { o.preset = name; }, "Run a built-in preset (see --list-presets)")
             ->type_name("NAME"));
     add(app.add_flag("--list-presets", o.list_presets, "List the presets with what each shows, and exit"));
+    add(app.add_option_function<std::string>(
+               "--print-preset", [&o](const std::string& name) { o.print_preset = name; },
+               "Print a preset's scene file (to start a scene of your own from), and exit")
+            ->type_name("NAME"));
     add(app.add_flag("--list-keys", o.list_keys, "List every scene key with its type, default and limits, and exit"));
     add(app.add_option("--out", o.out, "Output folder")->capture_default_str());
     add(app.add_option_function<std::string>(
@@ -513,6 +546,10 @@ int run_scene(const RunOptions& options) {
         list_presets();
         return exit_ok;
     }
+    if (options.print_preset) {
+        std::cout << otfluid::preset_text(*options.print_preset);
+        return exit_ok;
+    }
     if (options.list_keys) {
         list_keys();
         return exit_ok;
@@ -522,8 +559,12 @@ int run_scene(const RunOptions& options) {
     const fs::path folder = options.out;
     const otfluid::SceneDef scene = resolve_scene(options);
     apply_threads(options);
+    // Without --out, a finished run in the default folder is replaced: running `otfluid-run` again is the
+    // obvious thing to do, and nothing of a finished run is lost that running it again would not give back.
+    // An interrupted, failed or killed run there is kept for --resume.
+    const bool replaces_finished = !given(options, "--out") && holds_finished_run(folder);
     const auto refuse_earlier = [&](const std::vector<std::string>& earlier) {
-        if (!earlier.empty() && !options.overwrite)
+        if (!earlier.empty() && !options.overwrite && !replaces_finished)
             throw Error("--out " + options.out + " already holds a run (" + joined(earlier) +
                         "); pass --overwrite to replace it, --resume " + options.out +
                         " to continue it, or choose another folder");
@@ -538,6 +579,9 @@ int run_scene(const RunOptions& options) {
     // Checked again under the lock: another run may have started there meanwhile.
     const std::vector<std::string> earlier = check_run_folder(folder, "--out");
     refuse_earlier(earlier);
+    if (replaces_finished && !earlier.empty() && !options.quiet)
+        std::cerr << "otfluid-run: replacing the finished run in " << options.out
+                  << "/ (the default folder; give --out to keep runs apart)\n";
     clear_run_folder(folder, earlier);
     RunStart start;
     start.stepper = std::move(simulation.stepper);

@@ -132,7 +132,7 @@ public:
 
 private:
     [[noreturn]] void fail(std::string_view key, const std::string& value, std::string_view message) const {
-        throw Error(where_(key) + ": " + std::string(key) + " = " + value + ": " + std::string(message));
+        throw Error(where_(key) + ": " + std::string(key) + " = " + elided(value) + ": " + std::string(message));
     }
     [[noreturn]] void fail_about(std::string_view key, std::string_view message) const {
         throw Error(where_(key) + ": " + std::string(key) + ": " + std::string(message));

@@ -29,6 +29,7 @@ public:
         y_ = p.y;
         return parser_.Eval();
     }
+    int results() { return parser_.GetNumResults(); }
 
 private:
     double x_ = 0.0;
@@ -45,15 +46,33 @@ std::string reason(const mu::Parser::exception_type& e) {
 
 }  // namespace
 
+// The longest expression read: far beyond any formula of x and y, and short enough to quote in a message.
+constexpr std::size_t max_expression_length = 4096;
+
 std::string velocity_error(const VelocityDef& velocity) {
     for (const auto& [name, expression] : {std::pair{"x", &velocity.x}, std::pair{"y", &velocity.y}}) {
-        if (expression->find_first_not_of(" \t") == std::string::npos)
-            return std::string("its ") + name + " component is empty";
+        const std::string component = std::string("its ") + name + " component";
+        if (expression->find_first_not_of(" \t") == std::string::npos) return component + " is empty";
+        if (expression->size() > max_expression_length)
+            return component + " has " + std::to_string(expression->size()) + " characters, more than the " +
+                   std::to_string(max_expression_length) + " an expression may have";
+        // muparser reads up to the first NUL, and a message would end there: no control character is read.
+        for (std::size_t k = 0; k < expression->size(); ++k)
+            if (const auto c = static_cast<unsigned char>((*expression)[k]); c < 0x20 && c != '\t')
+                return component + " holds the control character " + quoted_string(std::string(1, static_cast<char>(c))) +
+                       " at character " + std::to_string(k + 1);
+        std::string quoted = "\"";
+        quoted += elided(*expression);
+        quoted += '"';
         try {
-            Component component(*expression);
-            (void)component.at(Vec2{});
+            Component parsed(*expression);
+            (void)parsed.at(Vec2{});
+            // "1, 2" is muparser's list of two results, of which it would keep the last.
+            if (const int results = parsed.results(); results != 1)
+                return component + " " + quoted + " is a list of " + std::to_string(results) +
+                       " values (a comma separates them); give one expression per component";
         } catch (const mu::Parser::exception_type& e) {
-            return std::string("its ") + name + " component \"" + *expression + "\": " + reason(e);
+            return component + " " + quoted + ": " + reason(e);
         }
     }
     return {};

@@ -122,6 +122,9 @@ struct ScenePlan {
 // Every range and geometry check of docs/scenes.md; the types were checked by whoever built the scene.
 ScenePlan validate_scene(const SceneDef& scene, const KeyLocator& where);
 
+// Text the user gave, cut to its first 100 characters and its length for a message (scene_toml.cpp).
+std::string elided(std::string_view text);
+
 // Why a velocity's expressions cannot be evaluated (empty, or muparser's reason), or "" when they can.
 std::string velocity_error(const VelocityDef& velocity);
 // The velocity at each position; throws otfluid::Error starting with `where` (the key and its value) when

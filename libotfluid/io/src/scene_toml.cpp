@@ -28,6 +28,13 @@ static_assert(TOML_EXCEPTIONS, "scene_toml.cpp reports toml++ parse errors from 
 namespace otfluid::detail {
 extern const std::pair<std::string_view, std::string_view> preset_table[];
 extern const int preset_count;
+
+// Text the user gave, shortened for a message: a key of 10⁵ parts is not worth printing whole.
+std::string elided(std::string_view text) {
+    constexpr std::size_t keep = 100;
+    if (text.size() <= keep + 20) return std::string(text);
+    return std::string(text.substr(0, keep)) + "… (" + std::to_string(text.size()) + " characters)";
+}
 }  // namespace otfluid::detail
 
 namespace otfluid {
@@ -44,13 +51,8 @@ std::string trim(std::string_view text) {
 }
 
 using detail::dotted;
+using detail::elided;
 
-// Text the user gave, shortened for a message: a key of 10⁵ parts is not worth printing whole.
-std::string elided(std::string_view text) {
-    constexpr std::size_t keep = 100;
-    if (text.size() <= keep + 20) return std::string(text);
-    return std::string(text.substr(0, keep)) + "… (" + std::to_string(text.size()) + " characters)";
-}
 
 // The deepest nesting of tables, arrays and dotted-key parts in TOML text, and the line where it is
 // reached, without parsing it: toml++ recurses once per level while building (and destroying) the tree, so a
