@@ -286,6 +286,40 @@ TEST_CASE("otfluid-run: output.interior_air adds the interior-air columns and ch
     }
 }
 
+TEST_CASE("the README's solve command runs as written on the shipped scenes/sites.csv, and its cells add up", "[cli]") {
+    const fs::path source = OTFLUID_SOURCE_DIR;
+    const fs::path folder = scratch_folder("readme-solve");
+    fs::create_directories(folder / "scenes");
+    fs::copy_file(source / "scenes" / "sites.csv", folder / "scenes" / "sites.csv", fs::copy_options::overwrite_existing);
+    std::string command;
+    for (const std::string& line : lines_of(read_text(source / "README.md")))
+        if (line.starts_with("otfluid-run solve ")) command = line.substr(line.find(' ') + 1, line.find('#') - line.find(' ') - 1);
+    REQUIRE_THAT(command, Contains("--sites scenes/sites.csv") && Contains("--cells cells.vtp"));
+    const Outcome solved = run_app(folder, command);
+    REQUIRE(solved.code == 0);
+    const otfluid::CsvTable sites = otfluid::read_csv(folder / "scenes" / "sites.csv");
+    const otfluid::CsvTable cells = otfluid::read_csv(folder / "cells.csv");
+    REQUIRE(cells.rows.size() == sites.rows.size());
+    // The free surface's volume (--fluid-volume 0.3) shared equally, cell by cell.
+    const std::vector<double> areas = cells.column("area");
+    double total = 0.0;
+    for (const double a : areas) {
+        CHECK(a == Approx(0.3 / static_cast<double>(sites.rows.size())).epsilon(1e-6));
+        total += a;
+    }
+    CHECK(total == Approx(0.3).epsilon(1e-6));
+    // One polygon per cell, and the same solve with and without the polygons kept.
+    const std::string vtp = read_text(folder / "cells.vtp");
+    CHECK_THAT(vtp, Contains("NumberOfPolys=\"" + std::to_string(sites.rows.size()) + "\""));
+    const std::string with_cells = read_text(folder / "cells.csv");
+    REQUIRE(run_app(folder, "solve --sites scenes/sites.csv --fluid-volume 0.3 --out plain.csv").code == 0);
+    CHECK(read_text(folder / "plain.csv") == with_cells);
+    const Outcome bad = run_app(folder, "solve --sites scenes/sites.csv --out r.csv --cells cells.txt");
+    CHECK(bad.code == 2);
+    CHECK_THAT(bad.err, Contains("--cells cells.txt") && Contains(".vtp"));
+    CHECK_FALSE(fs::exists(folder / "r.csv"));
+}
+
 TEST_CASE("otfluid-run: the stability warning printed on stderr is summary.json's warning", "[cli]") {
     const fs::path folder = scratch_folder("stability-warning");
     // ω dt = dt / (ε √ρ) = 0.03 / 0.0093 = 3.2, far above the stable ω dt = 1.

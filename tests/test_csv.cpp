@@ -5,6 +5,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <catch2/catch.hpp>
 
@@ -112,4 +113,46 @@ TEST_CASE("parse_csv reads text in memory as read_csv reads the file", "[csv]") 
     CHECK(from_text.line_numbers == from_file.line_numbers);
     CHECK(from_text.source == "in memory");
     CHECK_THROWS_WITH(otfluid::parse_csv("x,y\n1,nan\n", "in memory"), Contains("in memory:2") && Contains("nan"));
+}
+
+TEST_CASE("CsvWriter's text reads back with parse_csv: the same comments, columns and doubles bit for bit", "[csv]") {
+    std::mt19937_64 random(7);
+    std::uniform_real_distribution<double> exponent(-300.0, 300.0);
+    std::vector<std::vector<double>> rows(50);
+    for (std::vector<double>& row : rows)
+        for (int c = 0; c < 3; ++c) row.push_back((random() % 2 ? -1.0 : 1.0) * std::pow(10.0, exponent(random)));
+    rows[0] = {0.1, -0.0, std::numeric_limits<double>::denorm_min()};
+
+    otfluid::CsvWriter csv;
+    csv.comment("step", "12").comment("free_surface", "true");
+    csv.cells({"index", "x", "y", "weight"}).end_line();
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+        csv.cell(r);
+        for (const double v : rows[r]) csv.cell(v);
+        csv.end_line();
+    }
+    const std::string text = csv.take();
+    CHECK(csv.text().empty());
+    const otfluid::CsvTable table = otfluid::parse_csv(text, "written.csv");
+    CHECK(table.comments.at("step") == "12");
+    CHECK(table.comments.at("free_surface") == "true");
+    REQUIRE(table.columns == std::vector<std::string>{"index", "x", "y", "weight"});
+    REQUIRE(table.rows.size() == rows.size());
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+        CHECK(table.rows[r][0] == static_cast<double>(r));
+        for (std::size_t c = 0; c < 3; ++c) {
+            CHECK(table.rows[r][c + 1] == rows[r][c]);
+            CHECK(std::signbit(table.rows[r][c + 1]) == std::signbit(rows[r][c]));
+        }
+    }
+}
+
+TEST_CASE("CsvWriter refuses a text cell that would need quoting, and a non-finite number", "[csv]") {
+    otfluid::CsvWriter csv;
+    for (const char* text : {"a,b", "say \"hi\"", "two\nlines", "cr\r"}) {
+        INFO(text);
+        CHECK_THROWS_AS(csv.cell(std::string_view(text)), otfluid::Error);
+    }
+    CHECK_THROWS_AS(csv.cell(std::numeric_limits<double>::quiet_NaN()), otfluid::Error);
+    CHECK(csv.cell(std::string_view("newton")).cell(3).end_line().text() == "newton,3\n");
 }

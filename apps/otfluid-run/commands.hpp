@@ -34,6 +34,7 @@ struct SolveOptions {
     int max_evaluations = 500;
     std::string out;                     // "-": standard output
     std::string json;                    // a JSON summary: a file, "-" for standard output, empty for none
+    std::string cells;                   // the cells' polygons as VTK PolyData (.vtp); empty for none
 };
 CLI::App* add_solve_command(CLI::App& app, SolveOptions& options);
 int run_solve(const SolveOptions& options);

@@ -24,6 +24,7 @@
 #include "otfluid/ot_solver.hpp"
 #include "otfluid/scene.hpp"
 #include "otfluid/version.hpp"
+#include "otfluid/vtk.hpp"
 #include "run_folder.hpp"
 #include "run_output.hpp"
 
@@ -265,6 +266,8 @@ CLI::App* add_solve_command(CLI::App& app, SolveOptions& o) {
     solve->add_option("--out", o.out, "Result CSV: x,y,weight,area,centroid_x,centroid_y,target_area (- for stdout)")
         ->required();
     solve->add_option("--json", o.json, "Also write a JSON summary of the solve to this file (- for stdout)");
+    solve->add_option("--cells", o.cells, "Also write the cells' polygons for ParaView (VTK PolyData, FILE.vtp)")
+        ->type_name("FILE.vtp");
     return solve;
 }
 
@@ -278,7 +281,13 @@ int run_solve(const SolveOptions& options) {
         fs::weakly_canonical(fs::absolute(options.out), error).lexically_normal() ==
             fs::weakly_canonical(fs::absolute(options.json), error).lexically_normal())
         throw Error("--out " + options.out + " and --json " + options.json + " name the same file");
-    const SolveInput in = read_input(options);
+    if (!options.cells.empty()) {
+        if (options.cells == "-" || fs::path(options.cells).extension() != ".vtp")
+            throw Error("--cells " + options.cells + ": give a file ending in .vtp (VTK PolyData, docs/output-formats.md)");
+        check_output_file("--cells", options.cells);
+    }
+    SolveInput in = read_input(options);
+    in.def.keep_boundaries = !options.cells.empty();   // the polygons are only kept when asked for
 
     const bool terminal = ::isatty(STDERR_FILENO) == 1;
     if (terminal)
@@ -295,6 +304,16 @@ int run_solve(const SolveOptions& options) {
         try {
             write_output(options.out, format_result(in, result));
             written = true;
+        } catch (const Error& e) {
+            std::cerr << "otfluid-run solve: " << e.what() << "\n";
+            code = exit_failed;
+        }
+    }
+    if (finite && !options.cells.empty()) {
+        try {
+            otfluid::VtkCellFields fields;
+            fields.weight = result.weights;
+            otfluid::write_vtk_polydata(options.cells, result.diagram, in.sites, fields);
         } catch (const Error& e) {
             std::cerr << "otfluid-run solve: " << e.what() << "\n";
             code = exit_failed;
