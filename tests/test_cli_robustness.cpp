@@ -304,6 +304,25 @@ TEST_CASE("a finished run goes on with --steps to the files of the longer run, w
     }
 }
 
+TEST_CASE("binary VTK cells and particle clouds resume to the files of the uninterrupted run", "[cli][robustness]") {
+    const fs::path folder = scratch_folder("vtk-resume");
+    const std::string run = small_run + " --quiet --no-frames --no-gif --vtk --vtk-particles --vtk-binary";
+    REQUIRE(run_app(folder, run + " --steps 10 --out part").code == 0);
+    CHECK(files_under(folder / "part").size() > 0);
+    CHECK(fs::exists(folder / "part" / "vtk" / "particles.pvd"));
+    CHECK_THAT(read_text(folder / "part" / "summary.json"), Contains("\"vtk_particle_files\": 5"));
+    REQUIRE(run_app(folder, "--resume part --steps 17 --quiet").code == 0);
+    REQUIRE(run_app(folder, run + " --steps 17 --out whole").code == 0);
+    require_same_run(folder / "whole", folder / "part");
+    // A particle file missing below the resumed step is refused, and the folder left as it was.
+    fs::remove(folder / "part" / "vtk" / "particles_00002.vtp");
+    const std::vector<std::string> before = files_under(folder / "part");
+    const Outcome refused = run_app(folder, "--resume part --steps 30");
+    CHECK(refused.code == 2);
+    CHECK_THAT(refused.err, Contains("vtk/particles_00002.vtp is missing"));
+    CHECK(files_under(folder / "part") == before);
+}
+
 TEST_CASE("a folder that cannot be resumed says why, exits 2 and is left as it was", "[cli][robustness]") {
     const fs::path folder = scratch_folder("not-resumable");
     const std::string run = small_run + " --quiet --steps 23";

@@ -1,6 +1,9 @@
 // ParaView output (vtk.hpp): the .vtp document of a diagram read back — its polygons have the cells'
-// areas up to the arc sampling, its cell data are the fields given — and the .pvd lists the series.
+// areas up to the arc sampling, its cell data are the fields given — the particles' point cloud, the binary
+// encoding against the ASCII one, and the .pvd that lists the series.
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -120,4 +123,89 @@ TEST_CASE("vtk_collection lists the series in order, escaping file names", "[vtk
     CHECK_THAT(pvd, Contains("timestep=\"0\" group=\"\" part=\"0\" file=\"cells_00000.vtp\""));
     CHECK_THAT(pvd, Contains("timestep=\"0.175\" group=\"\" part=\"0\" file=\"a&amp;b.vtp\""));
     CHECK(pvd.find("cells_00000") < pvd.find("a&amp;b"));
+}
+
+namespace {
+
+// The <DataArray Name="name"> of a document with appended raw data, decoded from its UInt64 byte count and
+// bytes (Float64, Int64 or Int32) after the '_' that opens the data.
+std::vector<double> appended_array(const std::string& document, const std::string& name) {
+    const std::size_t tag = document.find("Name=\"" + name + "\"");
+    REQUIRE(tag != std::string::npos);
+    const std::size_t open = document.rfind("<DataArray", tag);
+    const std::string type = document.substr(document.find("type=\"", open) + 6, 7);
+    const std::size_t offset_at = document.find("offset=\"", tag) + 8;
+    const std::size_t offset = std::stoul(document.substr(offset_at, document.find('"', offset_at) - offset_at));
+    const std::size_t base = document.find('_', document.find("<AppendedData encoding=\"raw\">")) + 1;
+    std::uint64_t bytes = 0;
+    std::memcpy(&bytes, document.data() + base + offset, sizeof bytes);
+    const char* data = document.data() + base + offset + sizeof bytes;
+    REQUIRE(base + offset + sizeof bytes + bytes <= document.size());
+    std::vector<double> values;
+    const auto decode = [&](auto zero) {
+        using T = decltype(zero);
+        REQUIRE(bytes % sizeof(T) == 0);
+        for (std::size_t k = 0; k < bytes / sizeof(T); ++k) {
+            T v{};
+            std::memcpy(&v, data + k * sizeof(T), sizeof(T));
+            values.push_back(static_cast<double>(v));
+        }
+    };
+    if (type == "Float64") decode(0.0);
+    else if (type == "Int64\" ") decode(std::int64_t{});
+    else decode(std::int32_t{});
+    return values;
+}
+
+}  // namespace
+
+TEST_CASE("binary VTK files hold the ASCII files' values bit for bit, cells and particles", "[vtk]") {
+    const std::vector<Vec2> sites = test::random_sites(150, 11);
+    std::vector<double> weights(sites.size());
+    test::Random random(4);
+    for (double& w : weights) w = random.uniform(0.2, 0.6) / 150.0;
+    DiagramDef def;
+    def.air_weight = 0.0;
+    const PowerDiagram diagram = compute_power_diagram(sites, weights, def);
+    std::vector<int> fluid(sites.size());
+    std::vector<Vec2> velocity(sites.size());
+    std::vector<double> pressure(sites.size());
+    for (std::size_t i = 0; i < sites.size(); ++i) {
+        fluid[i] = static_cast<int>(i % 2);
+        velocity[i] = {random.uniform(-1.0, 1.0), random.uniform(-1.0, 1.0)};
+        pressure[i] = weights[i] * 50.0;
+    }
+    const std::string cells_ascii = vtk_polydata(diagram, sites, {fluid, weights, pressure, velocity});
+    const std::string cells_binary = vtk_polydata(diagram, sites, {fluid, weights, pressure, velocity}, VtkEncoding::binary);
+    CHECK(cells_binary.size() < cells_ascii.size());
+    for (const char* name : {"Points", "connectivity", "offsets", "particle", "area", "fluid", "weight", "pressure", "velocity"}) {
+        INFO(name);
+        CHECK(appended_array(cells_binary, name) == data_array(cells_ascii, name));
+    }
+
+    const VtkPointFields fields{fluid, pressure, velocity};
+    const std::string points_ascii = vtk_points(sites, fields, VtkEncoding::ascii);
+    const std::string points_binary = vtk_points(sites, fields, VtkEncoding::binary);
+    CHECK_THAT(points_ascii, Contains("NumberOfVerts=\"150\""));
+    // One vertex per particle, in order, with its own position and fields.
+    const std::vector<double> xyz = data_array(points_ascii, "Points");
+    const std::vector<double> v = data_array(points_ascii, "velocity");
+    const std::vector<double> connectivity = data_array(points_ascii, "connectivity");
+    const std::vector<double> offsets = data_array(points_ascii, "offsets");
+    REQUIRE(xyz.size() == 3 * sites.size());
+    REQUIRE(connectivity.size() == sites.size());
+    for (std::size_t i = 0; i < sites.size(); ++i) {
+        CHECK(xyz[3 * i] == sites[i].x);
+        CHECK(xyz[3 * i + 1] == sites[i].y);
+        CHECK(v[3 * i] == velocity[i].x);
+        CHECK(v[3 * i + 1] == velocity[i].y);
+        CHECK(connectivity[i] == static_cast<double>(i));
+        CHECK(offsets[i] == static_cast<double>(i + 1));
+    }
+    for (const char* name : {"Points", "connectivity", "offsets", "particle", "fluid", "pressure", "velocity"}) {
+        INFO(name);
+        CHECK(appended_array(points_binary, name) == data_array(points_ascii, name));
+    }
+    CHECK_THROWS_AS(vtk_points(sites, VtkPointFields{{}, std::span<const double>(pressure).first(3), {}}, VtkEncoding::ascii),
+                    Error);
 }

@@ -85,6 +85,7 @@ std::vector<std::unique_ptr<OutputSink>> make_output_sinks(const SinkContext& co
 std::unique_ptr<OutputSink> make_png_sink(const SinkContext& context);
 std::unique_ptr<OutputSink> make_gif_sink(const SinkContext& context);
 std::unique_ptr<OutputSink> make_vtk_sink(const SinkContext& context);
+std::unique_ptr<OutputSink> make_vtk_particle_sink(const SinkContext& context);
 std::unique_ptr<OutputSink> make_metrics_sink(const SinkContext& context);
 std::unique_ptr<OutputSink> make_dump_sink(const SinkContext& context);
 

@@ -26,6 +26,7 @@ std::vector<std::unique_ptr<OutputSink>> make_output_sinks(const SinkContext& co
     if (output.frames) sinks.push_back(make_png_sink(context));
     if (output.gif) sinks.push_back(make_gif_sink(context));
     if (output.vtk) sinks.push_back(make_vtk_sink(context));
+    if (output.vtk_particles) sinks.push_back(make_vtk_particle_sink(context));
     sinks.push_back(make_metrics_sink(context));
     sinks.push_back(make_dump_sink(context));   // last: a dump implies everything before it
     return sinks;

@@ -42,6 +42,7 @@ struct NumberedName {
 };
 constexpr NumberedName frame_file{"frame_", ".png"};
 constexpr NumberedName vtk_cell_file{"cells_", ".vtp"};
+constexpr NumberedName vtk_particle_file{"particles_", ".vtp"};
 
 // "prefix00042suffix": index k with at least five digits.
 std::string numbered_name(NumberedName kind, long index) {
@@ -79,6 +80,7 @@ std::vector<std::pair<long, fs::path>> numbered_files(const fs::path& folder, st
 
 std::string frame_name(long index) { return numbered_name(frame_file, index); }
 std::string vtk_cells_name(long index) { return numbered_name(vtk_cell_file, index); }
+std::string vtk_particles_name(long index) { return numbered_name(vtk_particle_file, index); }
 
 bool is_temporary_name(std::string_view name) {
     return name.size() > 1 && name.front() == '.' && name.find(".tmp-") != std::string_view::npos;
@@ -167,6 +169,10 @@ std::vector<std::pair<long, fs::path>> frame_files(const fs::path& folder) {
 
 std::vector<std::pair<long, fs::path>> vtk_cell_files(const fs::path& folder) {
     return numbered_files(folder / run_entry::vtk, vtk_cell_file.prefix, vtk_cell_file.suffix);
+}
+
+std::vector<std::pair<long, fs::path>> vtk_particle_files(const fs::path& folder) {
+    return numbered_files(folder / run_entry::vtk, vtk_particle_file.prefix, vtk_particle_file.suffix);
 }
 
 }  // namespace otfluid_run

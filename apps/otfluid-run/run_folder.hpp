@@ -22,6 +22,7 @@ inline constexpr const char* scene = "scene.toml";
 inline constexpr const char* summary = "summary.json";
 inline constexpr const char* vtk = "vtk";
 inline constexpr const char* vtk_series = "cells.pvd";   // inside vtk/
+inline constexpr const char* vtk_particle_series = "particles.pvd";   // inside vtk/
 inline constexpr const char* all[] = {frames, state, metrics, gif, scene, summary, vtk};
 }  // namespace run_entry
 
@@ -68,9 +69,14 @@ std::vector<std::pair<long, std::filesystem::path>> frame_files(const std::files
 // The frames' cells under vtk/ (vtk/cells_NNNNN.vtp), as (index, path) in index order.
 std::vector<std::pair<long, std::filesystem::path>> vtk_cell_files(const std::filesystem::path& folder);
 
+// The particle clouds under vtk/ (vtk/particles_NNNNN.vtp), as (index, path) in index order.
+std::vector<std::pair<long, std::filesystem::path>> vtk_particle_files(const std::filesystem::path& folder);
+
 // "frame_00042.png": frame k under frames/ (at least five digits).
 std::string frame_name(long index);
 // "cells_00042.vtp": frame k's cells under vtk/ (at least five digits).
 std::string vtk_cells_name(long index);
+// "particles_00042.vtp": frame k's particles under vtk/.
+std::string vtk_particles_name(long index);
 
 }  // namespace otfluid_run

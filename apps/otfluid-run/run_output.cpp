@@ -269,7 +269,7 @@ MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_s
 
 OutputSchedule::OutputSchedule(const otfluid::SceneDef& scene)
     : steps(scene.simulation.steps), frame_every(scene.output.frame_every), dump_every(scene.output.dump_every),
-      pictures(scene.output.frames || scene.output.gif || scene.output.vtk) {}
+      pictures(scene.output.frames || scene.output.gif || scene.output.vtk || scene.output.vtk_particles) {}
 
 bool OutputSchedule::draws(long step) const { return pictures && (step % frame_every == 0 || step == steps); }
 bool OutputSchedule::dumps(long step) const { return (dump_every > 0 && step % dump_every == 0) || step == steps; }
@@ -316,7 +316,10 @@ std::string summary_json(const RunSummary& s) {
     optional_string(outputs, "animation", s.gif);
     outputs.integer("animation_frames", s.gif_frames);
     optional_string(outputs, "vtk_series", s.vtk);
-    outputs.integer("vtk_files", s.vtk_files).strings("state_dumps", s.dumps);
+    outputs.integer("vtk_files", s.vtk_files);
+    // Only in a run that writes them: the summaries of other runs stay as they were.
+    if (s.vtk_particles) outputs.string("vtk_particle_series", *s.vtk_particles).integer("vtk_particle_files", s.vtk_particle_files);
+    outputs.strings("state_dumps", s.dumps);
     optional_string(outputs, "final_state", s.final_state);
 
     JsonObject summary;

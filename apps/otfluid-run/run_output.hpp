@@ -86,7 +86,7 @@ struct OutputSchedule {
     long steps = 0;
     int frame_every = 1;
     int dump_every = 0;
-    bool pictures = true;             // frames, the GIF or the VTK cells are written
+    bool pictures = true;             // frames, the GIF, the VTK cells or particles are written
 
     explicit OutputSchedule(const otfluid::SceneDef& scene);
     bool draws(long step) const;
@@ -133,6 +133,8 @@ struct RunSummary {
     int gif_frames = 0;
     std::optional<std::string> vtk;         // the .pvd series
     int vtk_files = 0;
+    std::optional<std::string> vtk_particles;   // the particles' .pvd series (output.vtk_particles)
+    int vtk_particle_files = 0;
     std::string metrics = "metrics.csv";
     long metrics_rows = 0;
     std::string scene_file = "scene.toml";

@@ -16,7 +16,7 @@ struct SceneFlag {
     std::string_view help;
 };
 
-inline constexpr std::array<SceneFlag, 12> scene_flags{{
+inline constexpr std::array<SceneFlag, 14> scene_flags{{
     {"--steps", "simulation.steps", "N", "", "Number of steps"},
     {"--solver", "solver.method", "NAME", "", "OT method"},
     {"--backend", "solver.backend", "NAME", "", "Power diagram backend"},
@@ -29,6 +29,9 @@ inline constexpr std::array<SceneFlag, 12> scene_flags{{
     {"--no-frames", "output.frames", "", "false", "Write no PNG frames"},
     {"--no-gif", "output.gif", "", "false", "Write no animation.gif"},
     {"--vtk", "output.vtk", "", "true", "Also write each frame's cells for ParaView (vtk/cells_NNNNN.vtp, vtk/cells.pvd)"},
+    {"--vtk-particles", "output.vtk_particles", "", "true",
+     "Also write each frame's particles for ParaView (vtk/particles_NNNNN.vtp, vtk/particles.pvd)"},
+    {"--vtk-binary", "output.vtk_encoding", "", "binary", "Write the VTK files' data as appended raw binary"},
 }};
 
 }  // namespace otfluid_run

@@ -188,6 +188,8 @@ void visit_fields(Def& d, Visitor&& v) {
     v("shade_by_speed", d.shade_by_speed, NoLimit{});
     v("cell_edges", d.cell_edges, NoLimit{});
     v("vtk", d.vtk, NoLimit{});
+    v("vtk_particles", d.vtk_particles, NoLimit{});
+    v("vtk_encoding", d.vtk_encoding, NoLimit{});
     v("interior_air", d.interior_air, NoLimit{});
 }
 

@@ -13,6 +13,7 @@
 
 #include "otfluid/names.hpp"
 #include "otfluid/stepper.hpp"
+#include "otfluid/vtk.hpp"
 
 namespace otfluid {
 
@@ -162,6 +163,8 @@ struct OutputDef {
     bool shade_by_speed = false;
     CellEdges cell_edges = CellEdges::automatic;
     bool vtk = false;            // each frame's cells also as VTK PolyData, with a .pvd series (ParaView)
+    bool vtk_particles = false;  // each frame's particles also as a VTK point cloud, with a .pvd series
+    VtkEncoding vtk_encoding = VtkEncoding::ascii;   // of both: ASCII, or appended raw binary
     bool interior_air = false;   // metrics.csv gets the interior-air columns (every step keeps its boundaries)
 
     friend bool operator==(const OutputDef&, const OutputDef&) = default;

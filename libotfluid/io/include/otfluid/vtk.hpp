@@ -1,16 +1,29 @@
 // ParaView (VTK) output: the cells of a diagram as VTK XML PolyData (.vtp), one polygon per non-empty cell
-// with its free-surface arcs sampled, and per-cell fields; and the .pvd collection that makes a time series of
-// them. Format: docs/output-formats.md, "VTK (ParaView)".
+// with its free-surface arcs sampled, and per-cell fields; the particles as a point cloud (.vtp of vertices
+// with per-point fields); and the .pvd collection that makes a time series of them. Data in ASCII or, for
+// smaller files that load without parsing, appended raw binary. Format: docs/output-formats.md,
+// "VTK (ParaView)".
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "otfluid/names.hpp"
 #include "otfluid/power_diagram.hpp"
 
 namespace otfluid {
+
+// How the data arrays are written: ASCII (doubles in shortest round-trip form, inside the XML), or
+// appended raw binary (little-endian, each array a UInt64 byte count and its bytes, after the XML; the
+// same doubles bit for bit). No compression: zlib is no direct dependency of otfluid.
+enum class VtkEncoding { ascii, binary };
+inline constexpr std::array<EnumName<VtkEncoding>, 2> vtk_encoding_names{
+    {{VtkEncoding::ascii, "ascii"}, {VtkEncoding::binary, "binary"}}};
+constexpr std::span<const EnumName<VtkEncoding>> names_of(VtkEncoding) { return vtk_encoding_names; }
+constexpr std::string_view kind_of(VtkEncoding) { return "VTK encoding"; }
 
 // What each cell carries besides its polygon. Every span has one entry per cell of the diagram, or is empty
 // (that field is not written).
@@ -29,11 +42,25 @@ inline constexpr double vtk_max_arc_angle = 3.141592653589793 / 32.0;
 // boundary must have been kept (DiagramDef::keep_boundaries); `sites` (one per cell) are the centres of its
 // arcs. Cell data: `particle` (the cell's index), `area`, and the fields given. Throws otfluid::Error on
 // mismatched sizes or a non-empty cell without a boundary.
-std::string vtk_polydata(const PowerDiagram& diagram, std::span<const Vec2> sites, const VtkCellFields& fields);
+std::string vtk_polydata(const PowerDiagram& diagram, std::span<const Vec2> sites, const VtkCellFields& fields,
+                         VtkEncoding encoding = VtkEncoding::ascii);
 
 // Writes it atomically. Throws otfluid::Error.
 void write_vtk_polydata(const std::filesystem::path& file, const PowerDiagram& diagram, std::span<const Vec2> sites,
-                        const VtkCellFields& fields);
+                        const VtkCellFields& fields, VtkEncoding encoding = VtkEncoding::ascii);
+
+// What each particle carries in a point cloud; each span has one entry per particle, or is empty.
+struct VtkPointFields {
+    std::span<const int> fluid;
+    std::span<const double> pressure;
+    std::span<const Vec2> velocity;
+};
+
+// The particles as a .vtp point cloud: one point and one vertex cell per particle, point data `particle`
+// and the fields given. Throws otfluid::Error on mismatched sizes.
+std::string vtk_points(std::span<const Vec2> positions, const VtkPointFields& fields, VtkEncoding encoding);
+void write_vtk_points(const std::filesystem::path& file, std::span<const Vec2> positions, const VtkPointFields& fields,
+                      VtkEncoding encoding);
 
 // One file of a .pvd time series: its time and its path relative to the .pvd.
 struct VtkTimeStep {
