@@ -156,3 +156,23 @@ TEST_CASE("CsvWriter refuses a text cell that would need quoting, and a non-fini
     CHECK_THROWS_AS(csv.cell(std::numeric_limits<double>::quiet_NaN()), otfluid::Error);
     CHECK(csv.cell(std::string_view("newton")).cell(3).end_line().text() == "newton,3\n");
 }
+
+TEST_CASE("a CSV error quotes a bounded excerpt of the file, whatever file it is", "[csv]") {
+    // A file that is no table, with long lines (a system file given as a particle file, say).
+    std::string secret;
+    for (int k = 0; k < 40; ++k) secret += "root:x:0:0:secret" + std::to_string(k) + ":/root:/bin/bash";
+    const std::string text = secret + "\n" + secret + "\n";
+    try {
+        (void)otfluid::parse_csv(text, "passwd");
+        FAIL("parsed");
+    } catch (const otfluid::Error& e) {
+        const std::string message = e.what();
+        CHECK_THAT(message, Contains("passwd:2:") && Contains("is not a finite number"));
+        CHECK(message.size() < 120);
+        CHECK(message.find("secret1") == std::string::npos);
+    }
+    // A short cell is quoted whole, and a cut never splits a UTF-8 character.
+    CHECK_THROWS_WITH(otfluid::parse_csv("x\nabc\n", "t.csv"), Contains("\"abc\" is not a finite number"));
+    CHECK_THROWS_WITH(otfluid::parse_csv("x\n" + std::string(23, 'a') + "é\n", "t.csv"),
+                      Contains("\"" + std::string(23, 'a') + "…\""));
+}

@@ -3,6 +3,7 @@
 // again is the same state.
 #include "otfluid/csv.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -51,12 +52,15 @@ std::vector<std::string_view> split_lines(std::string_view text) {
     return lines;
 }
 
+// A cell or column name quoted for a message, cut after 24 characters: enough to see what is wrong, and
+// little of a file that was never a table (a path to a system file quotes only its first few characters).
 std::string in_quotes(std::string_view text) {
-    std::string out;
-    out.reserve(text.size() + 2);
-    out += '"';
-    out += text;
-    out += '"';
+    std::size_t shown = std::min<std::size_t>(24, text.size());
+    // Not inside a UTF-8 sequence: back to the start of the character cut.
+    while (shown < text.size() && shown > 0 && (static_cast<unsigned char>(text[shown]) & 0xC0u) == 0x80u) --shown;
+    std::string out = "\"";
+    out += text.substr(0, shown);
+    out += shown < text.size() ? "…\"" : "\"";
     return out;
 }
 
