@@ -528,6 +528,26 @@ TEST_CASE("a failed animation write is reported, and neither summary.json nor th
     CHECK_FALSE(has_temporary_file(folder / "limited"));
 }
 
+TEST_CASE("a run whose disk fills up fails resumable, and --resume goes on once there is space", "[cli][robustness]") {
+    const fs::path folder = scratch_folder("full-disk-resume");
+    // The file size limit (512-byte blocks) stops metrics.csv near row 60; the dumps of 60 particles stay below it.
+    const std::string run = "--preset drop --set fluid.0.particles=60 --steps 80 --no-frames --no-gif --dump-every 10 --quiet";
+    const std::string command = "cd '" + folder.string() + "' && (trap '' XFSZ; ulimit -f 28; exec '" OTFLUID_RUN_EXE "' " +
+                                run + " --out full) > _stdout.txt 2> _stderr.txt";
+    const int status = std::system(command.c_str());
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 1);
+    const std::string summary = read_text(folder / "full" / "summary.json");
+    CHECK_THAT(summary, Contains("\"status\": \"failed\"") && Contains("cannot write") && Contains("\"resumable\": true"));
+    CHECK(summary_integer(summary, "steps_completed") < 80);
+    REQUIRE(run_app(folder, "--resume full --quiet").code == 0);
+    REQUIRE(run_app(folder, run + " --out whole").code == 0);
+    require_same_run(folder / "whole", folder / "full");
+    // A step that fails is not resumable: it would fail the same way.
+    REQUIRE(run_app(folder, small_run + " --quiet --steps 5 --set simulation.dt=0.5 --out failed").code == 1);
+    CHECK_THAT(read_text(folder / "failed" / "summary.json"), Contains("\"resumable\": false"));
+}
+
 TEST_CASE("a run whose folder is removed while it goes on fails and says nothing is left", "[cli][robustness]") {
     const fs::path folder = scratch_folder("removed");
     const pid_t pid = spawn_app(folder, small_run + " --steps 100000 --out gone");

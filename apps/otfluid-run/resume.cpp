@@ -23,7 +23,9 @@ std::string failure_of(const fs::path& folder) {
     if (!fs::is_regular_file(folder / run_entry::summary, error)) return {};
     const std::string text =
         otfluid::read_text_file(folder / run_entry::summary, "summary file", otfluid::max_scene_file_bytes);
-    if (text.find("\"status\": \"failed\"") == std::string::npos) return {};
+    // A run that failed writing its output (a full disk) goes on once the cause is gone.
+    if (text.find("\"status\": \"failed\"") == std::string::npos || text.find("\"resumable\": true") != std::string::npos)
+        return {};
     // The message up to its first quote or escape: enough to say why.
     const std::string key = "\"failure\": \"";
     const std::size_t begin = text.find(key);

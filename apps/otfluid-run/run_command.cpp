@@ -207,8 +207,11 @@ public:
             open_outputs(start);
             run(std::move(start), signals);
         } catch (const std::exception& e) {
+            // A step's failure is a status (loop); what throws is the output (a full disk, a file that
+            // cannot be written) or the memory. The step's files may be incomplete, so its state is not
+            // dumped: `--resume` goes on from the last dump, as after a kill, once the cause is gone.
             fail(std::string("step ") + std::to_string(summary_.steps_completed) + ": " + e.what());
-            stop_sinks();
+            summary_.resumable = true;
         }
         progress_.finish();
         for (const auto& sink : sinks_) sink->finish(summary_);

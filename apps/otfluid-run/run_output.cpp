@@ -330,7 +330,7 @@ std::string summary_json(const RunSummary& s) {
         .integer("steps_completed", s.steps_completed)
         .string("status", s.status == RunStatus::ok ? "ok" : s.status == RunStatus::failed ? "failed" : "interrupted");
     if (s.status != RunStatus::failed) summary.null("failure");
-    else summary.string("failure", s.failure);
+    else summary.string("failure", s.failure).boolean("resumable", s.resumable);
     optional_string(summary, "interrupted_by", s.interrupted_by);
     if (s.resumed_from) summary.integer("resumed_from_step", *s.resumed_from);
     else summary.null("resumed_from_step");

@@ -116,6 +116,7 @@ struct RunSummary {
     long steps_completed = 0;         // the last state written is the one at step steps_completed
     RunStatus status = RunStatus::ok;
     std::string failure;              // empty unless failed
+    bool resumable = false;           // failed writing the output (a full disk), not in a step: --resume may go on
     std::optional<std::string> interrupted_by;   // "SIGINT" / "SIGTERM"
     std::optional<long> resumed_from;            // the step a resumed run went on from
     std::string warning;              // e.g. from the set-up; empty when none
