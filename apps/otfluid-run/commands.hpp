@@ -34,6 +34,7 @@ struct SolveOptions {
     int max_evaluations = 500;
     std::string out;                     // "-": standard output
     std::string json;                    // a JSON summary: a file, "-" for standard output, empty for none
+    std::string cells;                   // the cells' polygons as VTK PolyData (.vtp); empty for none
 };
 CLI::App* add_solve_command(CLI::App& app, SolveOptions& options);
 int run_solve(const SolveOptions& options);
@@ -43,6 +44,7 @@ struct RunOptions {
     std::string scene_file;
     std::optional<std::string> preset;   // set by --preset, even to "" (which is no preset)
     bool list_presets = false;
+    std::optional<std::string> print_preset;   // --print-preset NAME: its scene file on stdout
     bool list_keys = false;
     std::string out = "otfluid-out";
     std::optional<std::string> resume;   // --resume DIR: continue the run in DIR (set even to "")

@@ -23,7 +23,9 @@ std::string failure_of(const fs::path& folder) {
     if (!fs::is_regular_file(folder / run_entry::summary, error)) return {};
     const std::string text =
         otfluid::read_text_file(folder / run_entry::summary, "summary file", otfluid::max_scene_file_bytes);
-    if (text.find("\"status\": \"failed\"") == std::string::npos) return {};
+    // A run that failed writing its output (a full disk) goes on once the cause is gone.
+    if (text.find("\"status\": \"failed\"") == std::string::npos || text.find("\"resumable\": true") != std::string::npos)
+        return {};
     // The message up to its first quote or escape: enough to say why.
     const std::string key = "\"failure\": \"";
     const std::size_t begin = text.find(key);
@@ -95,7 +97,7 @@ ResumePoint find_resume_point(const fs::path& folder, const otfluid::SceneDef& s
     point.stepper = otfluid::make_stepper_def(scene);
     check_dump_fits(*point.dump, *point.stepper, scene, point.step, dump_file.string());
 
-    point.metrics = read_metrics_prefix(folder / run_entry::metrics, point.step, scene.output.interior_air);
+    point.metrics = read_metrics_prefix(folder / run_entry::metrics, point.step, scene);
     if (point.metrics.rows.empty() || point.metrics.rows.back().step != point.step)
         throw Error(named + ": metrics.csv has no row for step " + std::to_string(point.step) + " of " + point.dump_name +
                     " (rows up to step " +
@@ -138,16 +140,6 @@ ResumePoint find_resume_point(const fs::path& folder, const otfluid::SceneDef& s
                         " of the " + std::to_string(point.frames) + " frames up to step " + std::to_string(point.step));
     }
     return point;
-}
-
-void remove_frames_after(const fs::path& folder, int frames) {
-    for (const auto& files : {frame_files(folder), vtk_cell_files(folder)})
-        for (const auto& [index, file] : files) {
-            if (index < frames) continue;
-            std::error_code error;
-            fs::remove(file, error);
-            if (error) throw Error("cannot remove " + file.string() + ": " + error.message());
-        }
 }
 
 }  // namespace otfluid_run

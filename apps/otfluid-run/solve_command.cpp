@@ -10,6 +10,7 @@
 #include <iostream>
 #include <string>
 #include <system_error>
+#include <type_traits>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -23,6 +24,7 @@
 #include "otfluid/ot_solver.hpp"
 #include "otfluid/scene.hpp"
 #include "otfluid/version.hpp"
+#include "otfluid/vtk.hpp"
 #include "run_folder.hpp"
 #include "run_output.hpp"
 
@@ -167,20 +169,15 @@ bool result_is_finite(const otfluid::OtResult& result, std::size_t n) {
 }
 
 std::string format_result(const SolveInput& in, const otfluid::OtResult& result) {
-    std::string out;
-    if (in.def.free_surface) out += "# free_surface=true\n";
-    out += "x,y,weight,area,centroid_x,centroid_y,target_area\n";
+    otfluid::CsvWriter csv;
+    if (in.def.free_surface) csv.comment("free_surface", "true");
+    csv.cells({"x", "y", "weight", "area", "centroid_x", "centroid_y", "target_area"}).end_line();
     for (std::size_t i = 0; i < in.sites.size(); ++i) {
         const otfluid::Cell& c = result.diagram.cells[i];
-        const double row[] = {in.sites[i].x, in.sites[i].y, result.weights[i], c.area, c.centroid.x, c.centroid.y,
-                              in.targets[i]};
-        for (std::size_t k = 0; k < std::size(row); ++k) {
-            if (k > 0) out += ',';
-            out += format_double(row[k]);
-        }
-        out += '\n';
+        csv.cell(in.sites[i].x).cell(in.sites[i].y).cell(result.weights[i]).cell(c.area).cell(c.centroid.x)
+            .cell(c.centroid.y).cell(in.targets[i]).end_line();
     }
-    return out;
+    return csv.take();
 }
 
 std::string describe(const otfluid::OtResult& result) {
@@ -193,10 +190,10 @@ std::string summary_json(const SolveOptions& options, const SolveInput& in, cons
                          bool written) {
     JsonObject profile;
     const otfluid::OtProfile& p = result.profile;
-    profile.number("start_ms", p.start_ms).number("jacobian_ms", p.jacobian_ms)
-        .number("factorisation_ms", p.factorisation_ms).number("linear_solve_ms", p.linear_solve_ms)
-        .number("line_search_ms", p.line_search_ms).number("diagram_ms", p.diagram_ms).number("total_ms", p.total_ms)
-        .integer("rejected_steps", p.rejected_steps);
+    otfluid::visit_ot_profile_fields([&](std::string_view name, auto member) {
+        if constexpr (std::is_same_v<std::remove_cvref_t<decltype(p.*member)>, int>) profile.integer(name, p.*member);
+        else profile.number(name, p.*member);
+    });
     JsonObject summary;
     summary.string("otfluid_version", otfluid::version_string)
         .string("status", otfluid::to_string(result.status))
@@ -269,6 +266,8 @@ CLI::App* add_solve_command(CLI::App& app, SolveOptions& o) {
     solve->add_option("--out", o.out, "Result CSV: x,y,weight,area,centroid_x,centroid_y,target_area (- for stdout)")
         ->required();
     solve->add_option("--json", o.json, "Also write a JSON summary of the solve to this file (- for stdout)");
+    solve->add_option("--cells", o.cells, "Also write the cells' polygons for ParaView (VTK PolyData, FILE.vtp)")
+        ->type_name("FILE.vtp");
     return solve;
 }
 
@@ -282,7 +281,13 @@ int run_solve(const SolveOptions& options) {
         fs::weakly_canonical(fs::absolute(options.out), error).lexically_normal() ==
             fs::weakly_canonical(fs::absolute(options.json), error).lexically_normal())
         throw Error("--out " + options.out + " and --json " + options.json + " name the same file");
-    const SolveInput in = read_input(options);
+    if (!options.cells.empty()) {
+        if (options.cells == "-" || fs::path(options.cells).extension() != ".vtp")
+            throw Error("--cells " + options.cells + ": give a file ending in .vtp (VTK PolyData, docs/output-formats.md)");
+        check_output_file("--cells", options.cells);
+    }
+    SolveInput in = read_input(options);
+    in.def.keep_boundaries = !options.cells.empty();   // the polygons are only kept when asked for
 
     const bool terminal = ::isatty(STDERR_FILENO) == 1;
     if (terminal)
@@ -299,6 +304,16 @@ int run_solve(const SolveOptions& options) {
         try {
             write_output(options.out, format_result(in, result));
             written = true;
+        } catch (const Error& e) {
+            std::cerr << "otfluid-run solve: " << e.what() << "\n";
+            code = exit_failed;
+        }
+    }
+    if (finite && !options.cells.empty()) {
+        try {
+            otfluid::VtkCellFields fields;
+            fields.weight = result.weights;
+            otfluid::write_vtk_polydata(options.cells, result.diagram, in.sites, fields);
         } catch (const Error& e) {
             std::cerr << "otfluid-run solve: " << e.what() << "\n";
             code = exit_failed;

@@ -1,8 +1,9 @@
-// The CSV reader. Numbers are read with std::from_chars (locale-independent, no silent partial parses);
+// The CSV reader and writer. Numbers are read with std::from_chars (locale-independent, no silent partial parses);
 // written by format_double in the shortest form that reads back bit for bit, a state dumped to CSV and read
 // again is the same state.
 #include "otfluid/csv.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -51,12 +52,15 @@ std::vector<std::string_view> split_lines(std::string_view text) {
     return lines;
 }
 
+// A cell or column name quoted for a message, cut after 24 characters: enough to see what is wrong, and
+// little of a file that was never a table (a path to a system file quotes only its first few characters).
 std::string in_quotes(std::string_view text) {
-    std::string out;
-    out.reserve(text.size() + 2);
-    out += '"';
-    out += text;
-    out += '"';
+    std::size_t shown = std::min<std::size_t>(24, text.size());
+    // Not inside a UTF-8 sequence: back to the start of the character cut.
+    while (shown < text.size() && shown > 0 && (static_cast<unsigned char>(text[shown]) & 0xC0u) == 0x80u) --shown;
+    std::string out = "\"";
+    out += text.substr(0, shown);
+    out += shown < text.size() ? "…\"" : "\"";
     return out;
 }
 
@@ -147,6 +151,48 @@ CsvTable parse_csv(std::string_view text, const std::filesystem::path& file) {
         table.line_numbers.push_back(static_cast<int>(index + 1));
     }
     return table;
+}
+
+CsvWriter& CsvWriter::raw(std::string_view cell) {
+    if (line_started_) text_ += ',';
+    text_ += cell;
+    line_started_ = true;
+    return *this;
+}
+
+CsvWriter& CsvWriter::cell(std::string_view text) {
+    if (text.find_first_of(",\"\r\n") != std::string_view::npos)
+        throw Error("CSV cell " + in_quotes(text.substr(0, 80)) + ": a comma, quote or line break cannot be written");
+    return raw(text);
+}
+
+CsvWriter& CsvWriter::cell(double value) { return raw(format_double(value)); }
+
+CsvWriter& CsvWriter::cells(std::initializer_list<std::string_view> texts) {
+    for (const std::string_view text : texts) cell(text);
+    return *this;
+}
+
+CsvWriter& CsvWriter::comment(std::string_view key, std::string_view value) {
+    text_ += "# ";
+    text_ += key;
+    text_ += '=';
+    text_ += value;
+    text_ += '\n';
+    return *this;
+}
+
+CsvWriter& CsvWriter::end_line() {
+    text_ += '\n';
+    line_started_ = false;
+    return *this;
+}
+
+std::string CsvWriter::take() {
+    std::string text = std::move(text_);
+    text_.clear();
+    line_started_ = false;
+    return text;
 }
 
 }  // namespace otfluid
