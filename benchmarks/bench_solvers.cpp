@@ -452,10 +452,11 @@ int run_simulation(const SimulationOptions& o) {
     CsvOut out(o.out, "particles,step,status,evaluations,newton_steps,solve_ms,error,step_ms,threads,"
                       "start_had_empty_cells,start_error,step_sizes,mean_move_h,max_move_h,"
                       "preset,tolerance,warm_start,max_cfl,method,substeps,predict_ms,rejected_steps,com_x,com_y,"
-                      "kinetic_energy,potential_energy,front_x,max_drift_h,refine,dt");
+                      "kinetic_energy,potential_energy,front_x,max_drift_h,refine,dt,integrator,adaptive,"
+                      "max_relative_move,rejected_substeps,spring_energy,time");
     std::vector<Vec2> before = stepper.state().positions;
-    int evaluations = 0, substeps = 0, rejected = 0;
-    double solve_ms = 0.0, predict_ms = 0.0, step_ms = 0.0;
+    int evaluations = 0, substeps = 0, rejected = 0, rejected_substeps = 0;
+    double solve_ms = 0.0, predict_ms = 0.0, step_ms = 0.0, relative_move = 0.0;
     for (long k = 1; k <= steps; ++k) {
         start = Clock::now();
         const StepReport report = stepper.step();   // one dt (in sub-steps with max_cfl), then the solve there
@@ -469,6 +470,8 @@ int run_simulation(const SimulationOptions& o) {
         rejected += report.profile.solve.rejected_steps;
         solve_ms += report.profile.solve_ms;
         predict_ms += report.profile.predict_ms;
+        rejected_substeps += report.profile.rejected_substeps;
+        relative_move = std::max(relative_move, report.profile.max_relative_move);
         if (k % o.refine != 0) continue;
         const OtResult& r = stepper.solve();
         std::string alphas;
@@ -495,10 +498,13 @@ int run_simulation(const SimulationOptions& o) {
                  o.warm_start, number(sim.stepper.max_cfl), std::string(to_string(sim.stepper.solver.method)),
                  std::to_string(substeps), number(predict_ms), std::to_string(rejected), format_double(com.x),
                  format_double(com.y), format_double(e.kinetic), format_double(e.potential), format_double(front),
-                 number(drift), std::to_string(o.refine), format_double(sim.stepper.dt * o.refine)});
+                 number(drift), std::to_string(o.refine), format_double(sim.stepper.dt * o.refine),
+                 std::string(to_string(sim.stepper.integrator)), sim.stepper.adaptive ? "1" : "0",
+                 number(relative_move), std::to_string(rejected_substeps), format_double(e.spring),
+                 format_double(stepper.state().time)});
         before = stepper.state().positions;
-        evaluations = substeps = rejected = 0;
-        solve_ms = predict_ms = step_ms = 0.0;
+        evaluations = substeps = rejected = rejected_substeps = 0;
+        solve_ms = predict_ms = step_ms = relative_move = 0.0;
     }
     return 0;
 }

@@ -113,10 +113,8 @@ TEST_CASE("presets: drop first, each parses and makes a simulation of the right 
             }
         }
         CHECK(sim.stepper.box == scene.box);
-        CHECK(sim.stepper.dt == scene.simulation.dt);
-        CHECK(sim.stepper.epsilon == scene.simulation.epsilon);
-        CHECK(sim.stepper.gravity == scene.simulation.gravity);
-        CHECK(sim.stepper.restitution == scene.simulation.restitution);
+        // [simulation] is the stepper's definition: every one of its fields, max_cfl and the integrator included.
+        CHECK(static_cast<const DynamicsDef&>(sim.stepper) == static_cast<const DynamicsDef&>(scene.simulation));
         CHECK(sim.stepper.free_surface == scene.free_surface());
         CHECK(sim.stepper.solver == scene.solver);
         CHECK(sim.setup.warning.empty());
@@ -426,6 +424,25 @@ TEST_CASE("stability_warning: outside the measured stable region, a warning nami
     // rayleigh-taylor's light fluid is the one with the larger ω dt: named when dt grows.
     const std::string light = stability_warning(preset_scene("rayleigh-taylor", std::vector<std::string>{"simulation.dt=0.02"}));
     CHECK_THAT(light, Contains("fluid.1 (\"light\")"));
+}
+
+TEST_CASE("the integrator and the adaptive step's keys reach the stepper, and bad values name the key", "[scene]") {
+    const std::vector<std::string> keys{"simulation.integrator=\"verlet\"", "simulation.adaptive=true",
+                                        "simulation.max_relative_move=0.25", "simulation.max_cfl=0.3"};
+    const SceneDef scene = preset_scene("drop", keys);
+    const StepperDef def = make_stepper_def(scene);
+    CHECK(def.integrator == Integrator::verlet);
+    CHECK(def.adaptive);
+    CHECK(def.max_relative_move == 0.25);
+    CHECK(def.max_cfl == 0.3);
+    CHECK(parse_scene(to_toml(scene), "again") == scene);
+    CHECK_THROWS_WITH(preset_scene("drop", std::vector<std::string>{"simulation.integrator=\"rk4\""}),
+                      Contains("simulation.integrator") && Contains("verlet"));
+    CHECK_THROWS_WITH(preset_scene("drop", std::vector<std::string>{"simulation.max_relative_move=0"}),
+                      Contains("simulation.max_relative_move") && Contains("positive"));
+    // With the adaptive step every sub-step keeps ω τ ≤ 0.5, so a large ω dt is no longer outside the maps.
+    CHECK_FALSE(stability_warning(preset_scene("drop", std::vector<std::string>{"simulation.dt=0.02"})).empty());
+    CHECK(stability_warning(preset_scene("drop", std::vector<std::string>{"simulation.dt=0.02", "simulation.adaptive=true"})).empty());
 }
 
 TEST_CASE("layouts are deterministic from the seed", "[scene]") {

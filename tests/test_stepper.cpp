@@ -20,8 +20,10 @@ namespace {
 
 // One particle whose disk lies well inside the box: its cell is that disk, centred on the particle, so
 // the spring vanishes and it falls freely.
-Stepper lone_particle(Vec2 position, Vec2 velocity, double dt) {
+// `dynamics`: the integrator and sub-steps; its dt is replaced by `dt`, its ε by 0.01.
+Stepper lone_particle(Vec2 position, Vec2 velocity, double dt, const DynamicsDef& dynamics = {}) {
     StepperDef def;
+    static_cast<DynamicsDef&>(def) = dynamics;
     def.dt = dt;
     def.epsilon = 0.01;
     def.target_areas = {0.01};
@@ -86,6 +88,96 @@ TEST_CASE("sub-steps keep the free fall in closed form, and equal the steps of d
     // Without the limit the same step is one solve.
     Stepper whole = make(dt, 0.0);
     CHECK(whole.step().profile.substeps == 1);
+}
+
+TEST_CASE("velocity Verlet lands a lone particle on the exact parabola", "[stepper][verlet]") {
+    const double dt = 0.01, g = 9.81, y0 = 0.7, v0 = 0.5;
+    DynamicsDef verlet;
+    verlet.integrator = Integrator::verlet;
+    Stepper s = lone_particle({0.5, y0}, {0.0, v0}, dt, verlet);
+    for (int k = 1; k <= 20; ++k) {
+        REQUIRE(s.step().ok());
+        // (S7) with a constant acceleration is exact: v = v0 − g t, y = y0 + v0 t − g t²/2 at t = k dt.
+        const double t = k * dt;
+        CHECK_THAT(s.state().velocities[0].y, WithinAbs(v0 - g * t, 1e-13));
+        CHECK_THAT(s.state().positions[0].y, WithinAbs(y0 + v0 * t - 0.5 * g * t * t, 1e-13));
+        CHECK(s.state().positions[0].x == 0.5);
+    }
+}
+
+TEST_CASE("adaptive sub-steps keep the free fall in closed form, with each integrator", "[stepper][substeps]") {
+    // ε = 0.01, ρ = 1: ω = 100, and dt = 0.008 gives ω dt = 0.8, so ω τ ≤ 0.5 splits every step into two
+    // halves (the relative move is 0: a lone particle has no neighbour).
+    const double dt = 0.008, g = 9.81, y0 = 0.8, v0 = -1.0;
+    for (const Integrator integrator : {Integrator::euler, Integrator::verlet}) {
+        DYNAMIC_SECTION(to_string(integrator)) {
+            DynamicsDef adaptive;
+            adaptive.adaptive = true;
+            adaptive.integrator = integrator;
+            Stepper s = lone_particle({0.5, y0}, {0.0, v0}, dt, adaptive);
+            for (int k = 1; k <= 15; ++k) {
+                const StepReport r = s.step();
+                REQUIRE(r.ok());
+                CHECK(r.profile.substeps == 2);
+                CHECK(r.profile.rejected_substeps == 0);
+                CHECK(s.state().step == k);
+                CHECK_THAT(s.state().time, WithinAbs(k * dt, 1e-15));
+                const double h = dt / 2.0, K = 2.0 * k, t = k * dt;
+                CHECK_THAT(s.state().velocities[0].y, WithinAbs(v0 - g * t, 1e-12));
+                // Euler after K sub-steps of h: y0 + v0 t − g h² K(K+1)/2; Verlet: the exact parabola.
+                const double y = integrator == Integrator::euler ? y0 + v0 * t - g * h * h * K * (K + 1.0) / 2.0
+                                                                 : y0 + v0 * t - 0.5 * g * t * t;
+                CHECK_THAT(s.state().positions[0].y, WithinAbs(y, 1e-12));
+            }
+        }
+    }
+}
+
+TEST_CASE("the relative move: neighbours moving apart count, a translation does not", "[stepper][substeps]") {
+    // Two cells of the unit box split at x = 0.5: targets 0.5 each, so the cell size is sqrt(0.5).
+    const std::vector<Vec2> sites{{0.25, 0.5}, {0.75, 0.5}};
+    const std::vector<double> areas{0.5, 0.5};
+    DiagramDef box;
+    const PowerDiagram diagram = compute_power_diagram(sites, std::vector<double>{0.0, 0.0}, box);
+    REQUIRE(diagram.edges.size() == 1);
+    const std::vector<Vec2> still{{0.0, 0.0}, {0.0, 0.0}};
+    const std::vector<Vec2> apart{{-1.0, 0.0}, {1.0, 0.0}};
+    const std::vector<Vec2> along{{0.3, -0.2}, {0.3, -0.2}};
+    // τ v + τ² a (Euler), τ v + τ²/2 a (Verlet): here |Δ_0 − Δ_1| = 2τ, or 2τ² for the accelerations.
+    const double tau = 0.1, h = std::sqrt(0.5);
+    CHECK_THAT(relative_move(diagram, areas, Integrator::euler, tau, apart, still), WithinRel(2.0 * tau / h, 1e-14));
+    CHECK_THAT(relative_move(diagram, areas, Integrator::euler, tau, still, apart), WithinRel(2.0 * tau * tau / h, 1e-14));
+    CHECK_THAT(relative_move(diagram, areas, Integrator::verlet, tau, still, apart), WithinRel(tau * tau / h, 1e-14));
+    CHECK(relative_move(diagram, areas, Integrator::verlet, tau, along, along) == 0.0);
+    std::vector<Vec2> moved = sites;
+    for (Vec2& p : moved) p += Vec2{0.1, 0.05};
+    CHECK(relative_move(diagram, areas, sites, moved) == 0.0);
+}
+
+TEST_CASE("adaptive steps take a drop through its impact within the relative move, and resume bit for bit", "[stepper][substeps]") {
+    const std::vector<std::string> small{"fluid.0.particles=300", "simulation.adaptive=true",
+                                         "simulation.integrator=\"verlet\""};
+    const Simulation sim = make_simulation(preset_scene("drop", small));
+    Stepper s(sim.stepper, sim.state);
+    REQUIRE(s.initial_report().ok());
+    int split = 0;
+    State halfway;
+    for (int k = 1; k <= 170; ++k) {
+        const StepReport r = s.step();
+        INFO("step " << k << ": " << r.message);
+        REQUIRE(r.ok());
+        CHECK(s.state().time == k * sim.stepper.dt);
+        split += r.profile.substeps > 1;
+        // Before the walls the prediction keeps the bound; the floor's mirror can add to it.
+        if (s.centre_of_mass().y > 0.4) CHECK(r.profile.max_relative_move <= sim.stepper.max_relative_move * (1.0 + 1e-9));
+        if (k == 150) halfway = s.state();
+    }
+    CHECK(split > 0);                   // the impact was split
+    CHECK(s.centre_of_mass().y < 0.3);  // and the drop is on the floor
+    // Resumed from the state at step 150 (a dump holds exactly State), it goes on to the same state.
+    Stepper resumed(sim.stepper, halfway);
+    for (int k = 151; k <= 170; ++k) REQUIRE(resumed.step().ok());
+    CHECK(resumed.state() == s.state());
 }
 
 TEST_CASE("the predicted warm start begins a free-falling drop's solves closer to the targets", "[stepper][predictor]") {
@@ -205,8 +297,14 @@ TEST_CASE("a step far above the stability limit fails with a reason and keeps a 
 
 TEST_CASE("the same run gives bitwise the same state with 1 and 2 threads", "[stepper]") {
     // 5000 particles: above the size where the diagram runs its parallel loop.
-    // max_cfl 0.05: the first steps split into sub-steps, each with its predicted warm start.
-    const std::vector<std::string> large{"fluid.0.particles=5000", "initial.relax_iterations=2", "simulation.max_cfl=0.05"};
+    // max_cfl 0.05: the first steps split into sub-steps, each with its predicted warm start; or the adaptive
+    // step with Verlet, at a max_relative_move small enough to split the first steps too.
+    const std::vector<std::string> split = GENERATE(values<std::vector<std::string>>(
+        {{"simulation.max_cfl=0.05"},
+         {"simulation.adaptive=true", "simulation.integrator=\"verlet\"", "simulation.max_relative_move=0.002"}}));
+    std::vector<std::string> large{"fluid.0.particles=5000", "initial.relax_iterations=2"};
+    large.insert(large.end(), split.begin(), split.end());
+    INFO(split.back());
     const Simulation sim = make_simulation(preset_scene("dam-break", large));
     const int default_threads = thread_count();
     int substeps = 0;

@@ -181,6 +181,12 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
     ++result.evaluations;
     if (has_empty_cell(start.diagram)) {
         result.start_had_empty_cells = true;
+        if (problem.def->stop_at_hidden_start) {
+            result.stopped_at_hidden_start = true;
+            result.reason = "the start hides " + std::to_string(hidden_cells(start.diagram)) + " cells";
+            result.profile.start_ms += watch.milliseconds();
+            return start;
+        }
         double warm_mean = 0.0;
         for (const double w : weights) warm_mean += w / static_cast<double>(weights.size());
         // Raising cells one at a time mends a few hidden cells; a cluster of them (an impact) it does not, and

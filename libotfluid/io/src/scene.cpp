@@ -489,11 +489,7 @@ StepperDef stepper_def_of(const SceneDef& scene) {
     }
     stepper.box = scene.box;
     stepper.free_surface = scene.free_surface();
-    stepper.gravity = scene.simulation.gravity;
-    stepper.epsilon = scene.simulation.epsilon;
-    stepper.dt = scene.simulation.dt;
-    stepper.restitution = scene.simulation.restitution;
-    stepper.max_cfl = scene.simulation.max_cfl;
+    static_cast<DynamicsDef&>(stepper) = scene.simulation;   // [simulation] is the stepper's own definition
     stepper.solver = scene.solver;
     return stepper;
 }
@@ -596,7 +592,8 @@ std::string stability_warning(const SceneDef& scene) {
         const double s = norm(scene.simulation.gravity) > 0.0 ? softness(scene, f) : 0.0;
         const std::string where = "fluid." + std::to_string(f) + " (\"" + fluid.name + "\"): ω dt = " +
                                   rounded_text(omega_dt, 3) + ", S = " + rounded_text(s, 3);
-        if (omega_dt > stable_omega_dt)
+        // The adaptive step keeps ω τ ≤ adaptive_omega_dt in every sub-step (docs/math.md, (S8)).
+        if (!scene.simulation.adaptive && omega_dt > stable_omega_dt)
             return where + ": above ω dt = " + rounded_text(stable_omega_dt, 3) +
                    " the stability maps of docs/validation.md found energy growth or particles leaving the box; "
                    "make dt smaller or ε larger";

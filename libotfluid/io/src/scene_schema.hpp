@@ -18,6 +18,7 @@
 #include "otfluid/format.hpp"
 #include "otfluid/names.hpp"
 #include "otfluid/scene.hpp"
+#include "aggregate_fields.hpp"
 #include "scene_internal.hpp"
 
 namespace otfluid::detail {
@@ -144,16 +145,35 @@ void visit_fields(Def& d, Visitor&& v) {
     v("max", d.max, Finite{});
 }
 
+// The stepper's part of [simulation] (DynamicsDef): every field once, which the static_assert below checks.
 template <class Def, class Visitor>
-    requires DefOf<Def, SimulationDef>
-void visit_fields(Def& d, Visitor&& v) {
+    requires DefOf<Def, DynamicsDef>
+constexpr void visit_fields(Def& d, Visitor&& v) {
     v("gravity", d.gravity, Finite{});
     v("epsilon", d.epsilon, Positive{});
     v("dt", d.dt, Positive{});
-    v("steps", d.steps, AtLeast{0});
     v("restitution", d.restitution, Between{0.0, 1.0});
-    v("seed", d.seed, IntegerRange{0, std::numeric_limits<std::int64_t>::max()});
     v("max_cfl", d.max_cfl, NonNegative{});
+    v("integrator", d.integrator, NoLimit{});
+    v("adaptive", d.adaptive, NoLimit{});
+    v("max_relative_move", d.max_relative_move, Positive{});
+}
+constexpr std::size_t schema_field_count(DynamicsDef d) {
+    std::size_t count = 0;
+    visit_fields(d, [&](auto&&...) { ++count; });
+    return count;
+}
+static_assert(aggregate_field_count<DynamicsDef>() == schema_field_count(DynamicsDef{}),
+              "every field of otfluid::DynamicsDef (stepper.hpp) must be a [simulation] key here: the scene's "
+              "table is the stepper's definition");
+
+template <class Def, class Visitor>
+    requires DefOf<Def, SimulationDef>
+void visit_fields(Def& d, Visitor&& v) {
+    using Dynamics = std::conditional_t<std::is_const_v<Def>, const DynamicsDef, DynamicsDef>;
+    visit_fields(static_cast<Dynamics&>(d), v);
+    v("steps", d.steps, AtLeast{0});
+    v("seed", d.seed, IntegerRange{0, std::numeric_limits<std::int64_t>::max()});
 }
 
 template <class Def, class Visitor>

@@ -15,22 +15,15 @@
 #include "otfluid/error.hpp"
 #include "otfluid/files.hpp"
 #include "otfluid/format.hpp"
+#include "aggregate_fields.hpp"
 
 namespace otfluid {
 
 namespace {
 
-// "Everything in State is dumped": the number of fields of the aggregate State (each initialiser slot is
-// tried with a value convertible to anything) against the number visit_state_fields lists.
-struct AnyField {
-    template <class T>
-    constexpr operator T&() const noexcept;
-};
-template <class T, class... Fields>
-constexpr std::size_t aggregate_field_count() {
-    if constexpr (requires { T{Fields{}..., AnyField{}}; }) return aggregate_field_count<T, Fields..., AnyField>();
-    else return sizeof...(Fields);
-}
+// "Everything in State is dumped": the number of fields of the aggregate State against the number
+// visit_state_fields lists.
+using detail::aggregate_field_count;
 constexpr std::size_t dumped_field_count() {
     State state;
     std::size_t count = 0;

@@ -93,6 +93,8 @@ struct OtDef {
     bool free_surface = false;            // true: the fluid does not fill the box; air weight fixed at 0
     bool keep_boundaries = false;         // store cell boundaries in the returned diagram (for pictures)
     bool edge_midpoints = false;          // fill the diagrams' edge midpoints (what predict_weights needs)
+    bool stop_at_hidden_start = false;    // Newton: a start that hides cells fails at once, unrepaired (the
+                                          // adaptive step halves instead: docs/math.md, (S8))
     SolverDef solver;
 };
 
@@ -131,6 +133,7 @@ struct [[nodiscard]] OtResult {
     int newton_steps = 0;                 // Newton steps accepted (0 for L-BFGS)
     double max_relative_area_error = 0.0;
     bool start_had_empty_cells = false;   // the starting weights left a cell empty; they were repaired
+    bool stopped_at_hidden_start = false; // ...or, with OtDef::stop_at_hidden_start, the solve stopped there
     std::vector<double> error_history;    // max relative area error at the start and after each iterate
     std::vector<double> step_sizes;       // Newton: the damping α of each accepted step
     OtProfile profile;

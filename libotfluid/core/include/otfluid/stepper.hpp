@@ -1,18 +1,21 @@
-// The Gallouët–Mérigot time step, header-only. The stepper always holds a state and the OT solve at it:
-// constructing it solves at the initial positions, and one step k -> k+1 (docs/math.md, eq. (S1)-(S2)) is
-//   v_{k+1} = v_k + dt (g + (c_i − x_i) / (ε² ρ_i))      c_i the centroids of the solve at x_k
-//   x_{k+1} = x_k + dt v_{k+1}                            (symplectic Euler)
-//   walls reflect (mirrored position, normal velocity × −restitution)
-//   solve the OT at x_{k+1}, started from the weights at x_k moved by the first-order predictor (S4)
-// With max_cfl set, a step whose largest move would exceed max_cfl cell sizes is split into equal
-// sub-steps, each all of the above (S5). Each phase is timed into the StepReport's profile.
+// The Gallouët–Mérigot time step: the method's table of contents. The stepper always holds a state and the
+// OT solve at it: constructing it solves at the initial positions, and one step k -> k+1 of length dt is
+//   split into sub-steps τ where needed                     fixed by max_cfl (S5), or adaptive (S8)
+//   each sub-step, with a = accelerations(x): gravity + spring (c_i − x_i)/(ε² ρ_i), c_i from the solve at x
+//     euler   v += τ a(x);   x += τ v                       (S1)-(S2), symplectic Euler
+//     verlet  v += τ/2 a(x); x += τ v; ...; v += τ/2 a(x')  (S7), kick-drift-kick, still one solve
+//     walls: mirrored position, normal velocity × −restitution
+//     solve the OT at x', started from the weights moved by the predictor (S4); an adaptive sub-step whose
+//     start hides cells is rejected and halved (S8)
+// Each phase is timed into the StepReport's profile. The physical rules are the named functions below; their
+// loops live in libotfluid/core/src/stepper.cpp.
 #pragma once
 
-#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <concepts>
+#include <span>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -35,23 +38,49 @@ inline constexpr std::array<EnumName<WarmStart>, 3> warm_start_names{
 constexpr std::span<const EnumName<WarmStart>> names_of(WarmStart) { return warm_start_names; }
 constexpr std::string_view kind_of(WarmStart) { return "warm start"; }
 
-// Everything a step needs that does not change during a run.
-struct StepperDef {
-    Box box;
-    bool free_surface = false;            // the fluid does not fill the box: cells are cut by their disks
+// How positions and velocities advance between solves (docs/math.md, (S1)-(S2) and (S7)).
+enum class Integrator {
+    euler,   // symplectic Euler: first order
+    verlet,  // velocity Verlet (kick-drift-kick): second order, the same one solve per (sub-)step
+};
+inline constexpr std::array<EnumName<Integrator>, 2> integrator_names{
+    {{Integrator::euler, "euler"}, {Integrator::verlet, "verlet"}}};
+constexpr std::span<const EnumName<Integrator>> names_of(Integrator) { return integrator_names; }
+constexpr std::string_view kind_of(Integrator) { return "integrator"; }
+
+// The physics and time stepping a scene's [simulation] table sets (docs/scenes.md, the same names): the
+// scene's SimulationDef is this plus the run's length and seed, and StepperDef is this plus the problem, so
+// a new stepper parameter is one field here and one schema line, and cannot be lost between them.
+struct DynamicsDef {
     Vec2 gravity{0.0, -9.81};
     double epsilon = 0.01;                // spring length scale ε
-    double dt = 0.002;
-    std::vector<double> densities{1.0};   // per fluid; one entry: a single fluid (no per-fluid work)
-    std::vector<double> target_areas;     // per particle, absolute areas λ_i
+    double dt = 0.002;                    // the step; with `adaptive`, the output interval the sub-steps fill
     double restitution = 0.5;             // walls: normal velocity multiplied by −restitution
     double max_cfl = 0.0;                 // > 0: largest move per (sub-)step in cell sizes sqrt(λ_i) (S5); 0: none
+    Integrator integrator = Integrator::euler;
+    bool adaptive = false;                // sub-steps chosen per step by relative move and ω τ (S8)
+    double max_relative_move = 0.5;       // adaptive: largest move relative to a neighbour, in cell sizes (S8)
+
+    friend bool operator==(const DynamicsDef&, const DynamicsDef&) = default;
+};
+
+// Everything a step needs that does not change during a run.
+struct StepperDef : DynamicsDef {
+    Box box;
+    bool free_surface = false;            // the fluid does not fill the box: cells are cut by their disks
+    std::vector<double> densities{1.0};   // per fluid; one entry: a single fluid (no per-fluid work)
+    std::vector<double> target_areas;     // per particle, absolute areas λ_i
     WarmStart warm_start = WarmStart::predicted;
     SolverDef solver;                     // how every OT solve is done
 };
 
 // The most sub-steps a step is split into: a blown-up velocity must not make a step take forever.
 inline constexpr int max_substeps = 64;
+// The adaptive step's bound on ω τ (S8), half the ω dt up to which the stability maps found every run of
+// either integrator stable (docs/validation.md, "Where the methods fail").
+inline constexpr double adaptive_omega_dt = 0.5;
+// Rejections (halvings) of one adaptive sub-step before its solve repairs the hidden cells itself (S8).
+inline constexpr int max_rejections = 3;
 
 // The OT problem every solve of a stepper with this definition poses (for a solve outside the stepper).
 inline OtDef ot_def(const StepperDef& def, bool keep_boundaries = false) {
@@ -67,6 +96,8 @@ inline OtDef ot_def(const StepperDef& def, bool keep_boundaries = false) {
 // The full state; together with StepperDef it determines the rest of the run bit for bit. Everything in
 // State is dumped (otfluid/state_io.hpp), which is what lets a run resume from a dump: a new field is
 // listed in visit_state_fields below, and the dump code checks at compile time that every field is.
+// Velocity Verlet needs nothing more: its half kicks use the accelerations at x_k, which the solve at
+// `positions` (rebuilt from `weights` on resuming) gives.
 struct State {
     std::vector<Vec2> positions;
     std::vector<Vec2> velocities;
@@ -102,8 +133,11 @@ struct StepOptions {
 // Where a step's time went, in milliseconds, summed over its sub-steps; `solve` breaks solve_ms down
 // (OtProfile).
 struct StepProfile {
-    int substeps = 1;                     // solves the step made (S5)
-    int evaluations = 0;                  // diagrams they built
+    int substeps = 1;                     // solves the step made and kept (S5), (S8)
+    int rejected_substeps = 0;            // adaptive sub-steps rejected for a start that hid cells (S8)
+    double max_relative_move = 0.0;       // the largest move relative to a neighbour of any sub-step, in cell
+                                          // sizes (S8), after the walls
+    int evaluations = 0;                  // diagrams they built, the rejected sub-steps' included
     double integrate_ms = 0.0;
     double walls_ms = 0.0;
     double predict_ms = 0.0;              // the warm starts (S4)
@@ -139,39 +173,62 @@ struct Energies {
     double total() const { return kinetic + potential + spring; }
 };
 
+// ---- The physical rules, one function each (libotfluid/core/src/stepper.cpp). A new force is one more
+// add_* function, called in Stepper::accelerations.
+
+// Checks a definition against a state (sizes, fluid indices, dt and ε): otfluid::Error on a mismatch.
+void check_stepper_input(const StepperDef& def, State& state);
+// ρ_i of particle i.
+inline double density_of(const StepperDef& def, std::span<const int> fluid, std::size_t i) {
+    return def.densities.size() == 1 ? def.densities[0] : def.densities[static_cast<std::size_t>(fluid[i])];
+}
+// Gravity, the same acceleration g for every particle.
+void add_gravity(const StepperDef& def, std::span<Vec2> accelerations);
+// (S1): the spring (c_i − x_i) / (ε² ρ_i) towards each cell's centroid in `diagram` (the solve at `positions`).
+void add_spring(const StepperDef& def, std::span<const int> fluid, const PowerDiagram& diagram,
+                std::span<const Vec2> positions, std::span<Vec2> accelerations);
+// v += τ a: a kick (a half kick of velocity Verlet with τ/2).
+void kick(double tau, std::span<const Vec2> accelerations, std::span<Vec2> velocities);
+// x += τ v: a drift.
+void drift(double tau, std::span<const Vec2> velocities, std::span<Vec2> positions);
+// The box walls for one particle: mirror across the wall once, normal velocity × −restitution; false if it is
+// still outside (it moved more than a box).
+bool reflect_at_walls(const Box& box, double restitution, Vec2& p, Vec2& v);
+// The walls for every particle: non-finite values fail with StepStatus::non_finite, a particle still outside
+// after its mirror with left_box; `message` then names the particle. Obstacle walls belong here too.
+StepStatus keep_inside_walls(const StepperDef& def, std::span<Vec2> positions, std::span<Vec2> velocities,
+                             std::string& message);
+// (S8): the largest move relative to a neighbour, max over the diagram's shared edges of
+// |Δx_i − Δx_j| / sqrt(min(λ_i, λ_j)), with Δx the moves a sub-step of τ would make by `integrator`
+// (τ v + τ² a for Euler, τ v + τ²/2 a for Verlet).
+double relative_move(const PowerDiagram& diagram, std::span<const double> target_areas, Integrator integrator,
+                     double tau, std::span<const Vec2> velocities, std::span<const Vec2> accelerations);
+// The same measure for moves already made, `after` − `before`.
+double relative_move(const PowerDiagram& diagram, std::span<const double> target_areas, std::span<const Vec2> before,
+                     std::span<const Vec2> after);
+// (S5): the equal sub-steps that keep every particle's move within max_cfl cell sizes, judged by the whole
+// step's move dt (v + dt a); 1 without max_cfl, at most max_substeps.
+int fixed_substeps(const StepperDef& def, std::span<const Vec2> velocities, std::span<const Vec2> accelerations);
+// (S8): the next adaptive sub-step out of `remaining` (of the step def.dt): remaining / n for the least n
+// that keeps ω τ within adaptive_omega_dt and the predicted relative move within max_relative_move, with
+// τ no shorter than about dt / max_substeps; exactly `remaining` when n = 1.
+double adaptive_substep(const StepperDef& def, const PowerDiagram& diagram, double remaining,
+                        std::span<const Vec2> velocities, std::span<const Vec2> accelerations);
+// (S4): the starting weights of the solve at `after`; `solve` is the one at `before`.
+std::vector<double> warm_start(const StepperDef& def, OtSolver& solver, const OtResult& solve,
+                               std::span<const Vec2> before, std::span<const Vec2> after,
+                               std::span<const double> weights, std::span<const double> previous_weights,
+                               const OtDef& ot);
+// Energies (S3) of a state and the solve at it.
+Energies energies_of(const StepperDef& def, const State& state, const PowerDiagram& diagram);
+// Σ m_i x_i / Σ m_i, masses ρ_i λ_i.
+Vec2 centre_of_mass_of(const StepperDef& def, const State& state);
+
 class Stepper {
 public:
     // Checks the definition against the state (otfluid::Error on a mismatch) and solves the OT at the
     // initial positions; a solve that failed is in initial_report() and makes step() fail at once.
-    Stepper(StepperDef def, State state, const StepOptions& options = {})
-        : def_(std::move(def)), state_(std::move(state)) {
-        const std::size_t n = state_.positions.size();
-        if (n == 0) throw Error("stepper: no particles");
-        if (state_.velocities.size() != n || def_.target_areas.size() != n)
-            throw Error("stepper: positions, velocities and target areas differ in size");
-        if (def_.densities.empty()) throw Error("stepper: no fluid densities");
-        if (state_.fluid.empty()) state_.fluid.assign(n, 0);
-        if (state_.fluid.size() != n) throw Error("stepper: the fluid index list differs in size from the positions");
-        for (const int f : state_.fluid)
-            if (f < 0 || static_cast<std::size_t>(f) >= def_.densities.size())
-                throw Error("stepper: fluid index " + std::to_string(f) + " has no density");
-        if (!(def_.dt > 0.0) || !(def_.epsilon > 0.0)) throw Error("stepper: dt and epsilon must be positive");
-        initial_report_.step = state_.step;
-        initial_report_.time = state_.time;
-        const auto start = Clock::now();
-        solve_ = solver_.solve(state_.positions, def_.target_areas, ot_def(def_, options.keep_boundaries), state_.weights);
-        initial_report_.profile.solve_ms = milliseconds_since(start);
-        initial_report_.profile.solve = solve_.profile;
-        initial_report_.profile.evaluations = solve_.evaluations;
-        if (solve_.converged()) {
-            state_.weights = solve_.weights;
-            // No step before the first: the extrapolation 2w − w is then w itself, bit for bit.
-            if (state_.previous_weights.size() != n) state_.previous_weights = state_.weights;
-        } else {
-            initial_report_.status = StepStatus::solve_failed;
-            initial_report_.message = solve_failure(solve_, state_.step);
-        }
-    }
+    Stepper(StepperDef def, State state, const StepOptions& options = {});
 
     const StepperDef& def() const { return def_; }
     const State& state() const { return state_; }
@@ -180,182 +237,98 @@ public:
     // The report of the solve made by the constructor (step state().step at construction).
     const StepReport& initial_report() const { return initial_report_; }
 
-    double density_of(std::size_t i) const {
-        return def_.densities.size() == 1 ? def_.densities[0] : def_.densities[static_cast<std::size_t>(state_.fluid[i])];
-    }
+    double density_of(std::size_t i) const { return otfluid::density_of(def_, state_.fluid, i); }
     double mass_of(std::size_t i) const { return density_of(i) * def_.target_areas[i]; }
 
-    // Advances from x_k to x_{k+1} and solves there, in sub-steps when max_cfl asks for them (S5). On
-    // failure the state stays at x_k with its solve, the report says why, and every later step fails the
-    // same way.
+    // Advances from x_k to x_{k+1} = x_k at time (k+1) dt and solves there, in sub-steps when max_cfl or
+    // adaptive asks for them. On failure the state stays at x_k with its solve, the report says why, and
+    // every later step fails the same way.
     StepReport step(const StepOptions& options = {}) {
         StepReport report;
         report.step = state_.step + 1;
         report.time = static_cast<double>(report.step) * def_.dt;
-        if (!solve_.converged()) {
-            report.status = StepStatus::solve_failed;
-            report.message = solve_failure(solve_, state_.step);
-            return report;
-        }
-        std::vector<Vec2> positions = state_.positions;
-        std::vector<Vec2> velocities = state_.velocities;
-        std::vector<double> weights = state_.weights;
-        std::vector<double> previous_weights = state_.previous_weights;
-        const int substeps = substeps_needed();
-        report.profile.substeps = substeps;
-        const double dt = def_.dt / substeps;
-        const OtResult* at = &solve_;   // the solve at `positions`
+        if (!solve_.converged()) return failed(report, StepStatus::solve_failed, solve_failure(solve_, state_.step));
+        Motion m{state_.positions, state_.velocities, state_.weights, state_.previous_weights,
+                 accelerations(solve_, state_.positions), {}, {}};
+        const OtResult* at = &solve_;   // the solve at m.positions
         OtResult held;
-        for (int sub = 0; sub < substeps; ++sub) {
-            const std::vector<Vec2> before = positions;
-            auto start = Clock::now();
-            integrate(*at, dt, positions, velocities);
-            report.profile.integrate_ms += milliseconds_since(start);
-
-            start = Clock::now();
-            if (!reflect_all(positions, velocities, report)) return report;
-            report.profile.walls_ms += milliseconds_since(start);
-
-            start = Clock::now();
-            const OtDef ot = ot_def(def_, options.keep_boundaries && sub + 1 == substeps);
-            std::vector<double> initial = warm_start(*at, before, positions, weights, previous_weights, ot);
-            report.profile.predict_ms += milliseconds_since(start);
-
-            start = Clock::now();
-            OtResult next = solver_.solve(positions, def_.target_areas, ot, initial);
-            report.profile.solve_ms += milliseconds_since(start);
-            report.profile.solve += next.profile;
-            report.profile.evaluations += next.evaluations;
-            if (!next.converged()) {
-                report.status = StepStatus::solve_failed;
-                report.message = solve_failure(next, report.step);
-                return report;
+        const int fixed = def_.adaptive ? 0 : fixed_substeps(def_, m.velocities, m.accelerations);
+        report.profile.substeps = 0;
+        double done = 0.0;   // adaptive: the time the kept sub-steps covered
+        for (int sub = 0; def_.adaptive ? done < def_.dt : sub < fixed; ++sub) {
+            const double remaining = def_.dt - done;
+            double tau = def_.adaptive ? adaptive_substep(def_, at->diagram, remaining, m.velocities, m.accelerations)
+                                       : def_.dt / fixed;
+            const auto last = [&] { return def_.adaptive ? tau == remaining : sub + 1 == fixed; };
+            OtResult next = substep(m, *at, tau, options.keep_boundaries && last(), def_.adaptive, report);
+            // (S8): a start that hides cells; half the sub-step moves half as far from where the predictor
+            // is exact. The last try repairs the cells itself.
+            for (int rejected = 0; report.ok() && hid_cells(next) && rejected < max_rejections; ++rejected) {
+                ++report.profile.rejected_substeps;
+                tau *= 0.5;
+                next = substep(m, *at, tau, options.keep_boundaries && last(), rejected + 1 < max_rejections, report);
             }
-            previous_weights = std::move(weights);
-            weights = next.weights;
+            if (!report.ok()) return report;
+            if (!next.converged()) return failed(report, StepStatus::solve_failed, solve_failure(next, report.step));
+            accept(m, next, tau, report.profile);
+            done = last() ? def_.dt : done + tau;
+            ++report.profile.substeps;
             held = std::move(next);
             at = &held;
         }
-        state_.positions = std::move(positions);
-        state_.velocities = std::move(velocities);
-        state_.weights = std::move(weights);
-        state_.previous_weights = std::move(previous_weights);
+        state_.positions = std::move(m.positions);
+        state_.velocities = std::move(m.velocities);
+        state_.weights = std::move(m.weights);
+        state_.previous_weights = std::move(m.previous_weights);
         state_.step = report.step;
         state_.time = report.time;
         solve_ = std::move(held);
         return report;
     }
 
-    Energies energies() const {
-        Energies e;
-        // Potential −m g·(x − x_ref) about the box corner lowest along g, so it is ≥ 0; with g = (0, −|g|)
-        // it is m |g| (y − y_min).
-        const Vec2 g = def_.gravity;
-        const Vec2 reference{g.x < 0.0 ? def_.box.min.x : def_.box.max.x, g.y < 0.0 ? def_.box.min.y : def_.box.max.y};
-        const double inverse_2eps2 = 0.5 / (def_.epsilon * def_.epsilon);
-        for (std::size_t i = 0; i < state_.positions.size(); ++i) {
-            const double mass = mass_of(i);
-            e.kinetic += 0.5 * mass * squared_norm(state_.velocities[i]);
-            e.potential -= mass * dot(g, state_.positions[i] - reference);
-            e.spring += solve_.diagram.cells[i].second_moment * inverse_2eps2;
-        }
-        return e;
-    }
-
+    Energies energies() const { return energies_of(def_, state_, solve_.diagram); }
     // The centre of mass Σ m_i x_i / Σ m_i, masses ρ_i λ_i.
-    Vec2 centre_of_mass() const {
-        double mass = 0.0;
-        Vec2 moment;
-        for (std::size_t i = 0; i < state_.positions.size(); ++i) {
-            mass += mass_of(i);
-            moment += mass_of(i) * state_.positions[i];
-        }
-        return moment / mass;
-    }
+    Vec2 centre_of_mass() const { return centre_of_mass_of(def_, state_); }
 
 private:
-    using Clock = std::chrono::steady_clock;
-    static double milliseconds_since(Clock::time_point start) {
-        return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+    // Where a step stands between its sub-steps: positions, velocities and weights, and the accelerations
+    // at the positions (the opening kick of the next sub-step; Verlet's closing kick of the last).
+    struct Motion {
+        std::vector<Vec2> positions;
+        std::vector<Vec2> velocities;
+        std::vector<double> weights;
+        std::vector<double> previous_weights;
+        std::vector<Vec2> accelerations;
+        std::vector<Vec2> trial_positions;     // the sub-step being tried
+        std::vector<Vec2> trial_velocities;
+    };
+
+    // The accelerations at `positions`, whose solve is `solve`: every force, one line each.
+    std::vector<Vec2> accelerations(const OtResult& solve, std::span<const Vec2> positions) const {
+        std::vector<Vec2> a(positions.size());
+        add_gravity(def_, a);
+        add_spring(def_, state_.fluid, solve.diagram, positions, a);
+        return a;
     }
 
-    // (S1): the acceleration of particle i from the solve at the current positions.
-    Vec2 acceleration(const OtResult& solve, const std::vector<Vec2>& positions, std::size_t i) const {
-        const double inverse_eps2 = 1.0 / (def_.epsilon * def_.epsilon);
-        const double spring = inverse_eps2 / density_of(i);
-        return def_.gravity + spring * (solve.diagram.cells[i].centroid - positions[i]);
-    }
+    // One sub-step of τ from m into m.trial_*: the integrator's kicks and drift, the walls, the predictor and
+    // the solve at the new positions. `stop_at_hidden_start`: an adaptive sub-step's solve gives up at once
+    // when its start hides cells (S8), so that the step can be halved.
+    OtResult substep(Motion& m, const OtResult& at, double tau, bool keep_boundaries, bool stop_at_hidden_start,
+                     StepReport& report);
+    // Whether a solve gave up because its start hid cells (OtDef::stop_at_hidden_start).
+    static bool hid_cells(const OtResult& solve) { return solve.stopped_at_hidden_start; }
+    // Takes the tried sub-step: its positions, velocities (Verlet: with the closing half kick) and weights.
+    void accept(Motion& m, const OtResult& next, double tau, StepProfile& profile);
 
-    // (S1)-(S2) over dt, symplectic Euler.
-    void integrate(const OtResult& solve, double dt, std::vector<Vec2>& positions, std::vector<Vec2>& velocities) const {
-        for (std::size_t i = 0; i < positions.size(); ++i) {
-            velocities[i] += dt * acceleration(solve, positions, i);
-            positions[i] += dt * velocities[i];
-        }
+    static StepReport& failed(StepReport& report, StepStatus status, std::string message) {
+        report.status = status;
+        report.message = std::move(message);
+        return report;
     }
-
-    // (S5): the equal sub-steps that keep every particle's move within max_cfl cell sizes, judged by the
-    // velocities a whole step would give, v_k + dt a_k; at most max_substeps.
-    int substeps_needed() const {
-        if (!(def_.max_cfl > 0.0)) return 1;
-        double largest = 0.0;
-        for (std::size_t i = 0; i < state_.positions.size(); ++i) {
-            const Vec2 v = state_.velocities[i] + def_.dt * acceleration(solve_, state_.positions, i);
-            largest = std::max(largest, def_.dt * norm(v) / std::sqrt(def_.target_areas[i]));
-        }
-        const double needed = std::ceil(largest / def_.max_cfl);
-        return needed > 1.0 ? static_cast<int>(std::min<double>(needed, max_substeps)) : 1;
-    }
-
-    // The starting weights of the solve at `after` (S4); `solve` is the one at `before`.
-    std::vector<double> warm_start(const OtResult& solve, const std::vector<Vec2>& before, const std::vector<Vec2>& after,
-                                   const std::vector<double>& weights, const std::vector<double>& previous_weights,
-                                   const OtDef& ot) {
-        if (def_.warm_start == WarmStart::extrapolated && previous_weights.size() == weights.size()) {
-            std::vector<double> w(weights.size());
-            for (std::size_t i = 0; i < w.size(); ++i) w[i] = 2.0 * weights[i] - previous_weights[i];
-            return w;
-        }
-        if (def_.warm_start != WarmStart::predicted) return weights;
-        std::vector<Vec2> moves(after.size());
-        for (std::size_t i = 0; i < moves.size(); ++i) moves[i] = after[i] - before[i];
-        WeightPrediction prediction = solver_.predict_weights(solve, before, moves, def_.target_areas, ot);
-        return prediction.solved ? std::move(prediction.weights) : weights;
-    }
-
-    // Non-finite values and particles that left the box fail the step, with the report saying which.
-    bool reflect_all(std::vector<Vec2>& positions, std::vector<Vec2>& velocities, StepReport& report) const {
-        for (std::size_t i = 0; i < positions.size(); ++i) {
-            if (!std::isfinite(positions[i].x) || !std::isfinite(positions[i].y) || !std::isfinite(velocities[i].x) ||
-                !std::isfinite(velocities[i].y)) {
-                report.status = StepStatus::non_finite;
-                report.message = "particle " + std::to_string(i) + " has a non-finite position or velocity";
-                return false;
-            }
-            if (!reflect_at_walls(positions[i], velocities[i])) {
-                report.status = StepStatus::left_box;
-                report.message = "particle " + std::to_string(i) +
-                                 " moved more than a box size in one step (the time step is too large)";
-                return false;
-            }
-        }
-        return true;
-    }
-
     static std::string solve_failure(const OtResult& solve, long step) {
         return "the OT solve at step " + std::to_string(step) + " " + std::string(to_string(solve.status)) + ": " +
                solve.reason;
-    }
-
-    // Mirror across the wall once; false if the particle is still outside (it moved more than a box).
-    bool reflect_at_walls(Vec2& p, Vec2& v) const {
-        const Box& b = def_.box;
-        const double r = def_.restitution;
-        if (p.x < b.min.x) { p.x = 2.0 * b.min.x - p.x; v.x = -r * v.x; }
-        else if (p.x > b.max.x) { p.x = 2.0 * b.max.x - p.x; v.x = -r * v.x; }
-        if (p.y < b.min.y) { p.y = 2.0 * b.min.y - p.y; v.y = -r * v.y; }
-        else if (p.y > b.max.y) { p.y = 2.0 * b.max.y - p.y; v.y = -r * v.y; }
-        return b.contains(p);
     }
 
     StepperDef def_;

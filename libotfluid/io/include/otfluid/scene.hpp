@@ -107,16 +107,11 @@ struct FluidDef {
     friend bool operator==(const FluidDef&, const FluidDef&) = default;
 };
 
-// [simulation]
-struct SimulationDef {
-    Vec2 gravity{0.0, -9.81};
-    double epsilon = 0.01;              // spring length scale ε
-    double dt = 0.002;
+// [simulation]: the stepper's own DynamicsDef (stepper.hpp: gravity, ε, dt, walls, sub-steps, the
+// integrator), and how long the run is and the seed of its layouts.
+struct SimulationDef : DynamicsDef {
     long steps = 200;
-    double restitution = 0.5;
     std::uint64_t seed = 1;             // TOML integers are signed: at most 2^63 − 1 in a file
-    double max_cfl = 0.0;               // > 0: steps split so that no particle moves more than this many cell
-                                        // sizes per sub-step (docs/math.md, (S5)); 0: never split
 
     friend bool operator==(const SimulationDef&, const SimulationDef&) = default;
 };
