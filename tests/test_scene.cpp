@@ -445,6 +445,34 @@ TEST_CASE("the integrator and the adaptive step's keys reach the stepper, and ba
     CHECK(stability_warning(preset_scene("drop", std::vector<std::string>{"simulation.dt=0.02", "simulation.adaptive=true"})).empty());
 }
 
+TEST_CASE("simulation.end_time sets the step count, and must be a whole number of steps that steps agrees with", "[scene]") {
+    // drop: dt = 0.0025, so 0.3 s is 120 steps (0.3 / 0.0025 is 119.99999999999999 in doubles: within 1e-9).
+    const SceneDef timed = preset_scene("drop", std::vector<std::string>{"simulation.end_time=0.3"});
+    CHECK(timed.simulation.steps == 120);
+    CHECK(step_count(timed.simulation) == 120);
+    CHECK(parse_scene(to_toml(timed), "again") == timed);
+    // The preset's own steps = 200 gives way to the override; an override of steps to an end time in the file.
+    const SceneDef longer = parse_scene(to_toml(timed), "again", std::vector<std::string>{"simulation.steps=150"});
+    CHECK(longer.simulation.steps == 150);
+    CHECK(longer.simulation.end_time == 0.0);
+    // Given in the same place they must agree.
+    CHECK(preset_scene("drop", std::vector<std::string>{"simulation.end_time=0.3", "simulation.steps=120"}) == timed);
+    CHECK_THROWS_WITH(preset_scene("drop", std::vector<std::string>{"simulation.end_time=0.3", "simulation.steps=100"}),
+                      Contains("simulation.steps = 100 disagrees with simulation.end_time = 0.3 s (120 steps"));
+    std::string both = to_toml(timed);
+    both.replace(both.find("steps = 120"), 11, "steps = 121");
+    CHECK_THROWS_WITH(parse_scene(both, "both.toml"), Contains("both.toml:") && Contains("give one of them"));
+    CHECK_THROWS_WITH(preset_scene("drop", std::vector<std::string>{"simulation.end_time=0.301"}),
+                      Contains("simulation.end_time = 0.301 s is not a whole number of steps") && Contains("120.4"));
+    CHECK_THROWS_WITH(preset_scene("drop", std::vector<std::string>{"simulation.end_time=0.001"}),
+                      Contains("not a whole number of steps"));
+    // Without end_time the count is steps; a scene built in code is checked too.
+    CHECK(step_count(preset_scene("drop").simulation) == 200);
+    SceneDef code = preset_scene("drop");
+    code.simulation.end_time = 0.0101;
+    CHECK_THROWS_WITH(validate_scene(code), Contains("simulation.end_time") && Contains("whole number of steps"));
+}
+
 TEST_CASE("layouts are deterministic from the seed", "[scene]") {
     const SceneDef scene = preset_scene("two-drops");
     const Simulation a = make_simulation(scene);

@@ -127,6 +127,7 @@ public:
     ScenePlan run() const {
         visit_tables(scene_, [&](std::string_view table, const auto& def) { check_table(table, def); });
         check_box();
+        if (const std::string why = end_time_error(scene_.simulation); !why.empty()) fail_about("simulation.end_time", why);
         return check_fluids();
     }
 
@@ -303,6 +304,42 @@ void list_keys(std::vector<SceneKey>& keys, std::string_view prefix, const Def& 
 }  // namespace
 
 ScenePlan validate_scene(const SceneDef& scene, const KeyLocator& where) { return Checker(scene, where).run(); }
+
+namespace {
+// end_time / dt, and the whole number of steps nearest to it.
+std::pair<double, long> steps_of(const SimulationDef& simulation) {
+    const double steps = simulation.end_time / simulation.dt;
+    return {steps, std::isfinite(steps) && steps < 9e15 ? std::lround(steps) : -1};
+}
+}  // namespace
+
+std::string end_time_error(const SimulationDef& simulation) {
+    if (!(simulation.end_time > 0.0) || !(simulation.dt > 0.0)) return {};
+    const auto [steps, whole] = steps_of(simulation);
+    if (whole < 1 || std::abs(static_cast<double>(whole) * simulation.dt - simulation.end_time) > 1e-9 * simulation.end_time)
+        return format_number(simulation.end_time) + " s is not a whole number of steps of simulation.dt = " +
+               format_number(simulation.dt) + " (end_time / dt = " + rounded_text(steps, 6) +
+               "): make it a multiple of dt, within 1e-9 relative";
+    return {};
+}
+
+void resolve_step_count(SceneDef& scene, int steps_given, int end_time_given, const KeyLocator& where) {
+    SimulationDef& simulation = scene.simulation;
+    if (!(simulation.end_time > 0.0) || !(simulation.dt > 0.0)) return;   // a bad dt is validate_scene's to report
+    if (steps_given > end_time_given) {
+        simulation.end_time = 0.0;   // --steps on a scene with an end time, as --resume --steps does
+        return;
+    }
+    if (const std::string why = end_time_error(simulation); !why.empty())
+        throw Error(where("simulation.end_time") + ": simulation.end_time = " + why);
+    const long steps = steps_of(simulation).second;
+    if (steps_given == end_time_given && simulation.steps != steps)
+        throw Error(where("simulation.steps") + ": simulation.steps = " + std::to_string(simulation.steps) +
+                    " disagrees with simulation.end_time = " + format_number(simulation.end_time) + " s (" +
+                    std::to_string(steps) + " steps of dt = " + format_number(simulation.dt) +
+                    "): give one of them");
+    simulation.steps = steps;
+}
 
 std::vector<int> particles_per_shape(const FluidDef& fluid) {
     const double total = fluid.area();
@@ -564,6 +601,11 @@ Simulation make_simulation(const SceneDef& scene) {
     }
     set_velocities(scene, plan, state);
     return simulation;
+}
+
+long step_count(const SimulationDef& simulation) {
+    return simulation.end_time > 0.0 && simulation.dt > 0.0 ? std::lround(simulation.end_time / simulation.dt)
+                                                            : simulation.steps;
 }
 
 double softness(const SceneDef& scene, std::size_t fluid_index) {

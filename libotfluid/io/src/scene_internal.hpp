@@ -122,6 +122,13 @@ struct ScenePlan {
 // Every range and geometry check of docs/scenes.md; the types were checked by whoever built the scene.
 ScenePlan validate_scene(const SceneDef& scene, const KeyLocator& where);
 
+// simulation.end_time against dt: "" when it is 0 or a whole number of steps within 1e-9 relative, else why not.
+std::string end_time_error(const SimulationDef& simulation);
+// A scene read from a file, its run's length given by steps or end_time (> 0) or both: the one given later
+// wins, an override (--set, --steps) over the file (steps winning clears end_time); given at the same level,
+// they must agree. `*_given`: 0 not given, 1 in the file, 2 by an override. Throws otfluid::Error naming the key.
+void resolve_step_count(SceneDef& scene, int steps_given, int end_time_given, const KeyLocator& where);
+
 // Why a velocity's expressions cannot be evaluated (empty, or muparser's reason), or "" when they can.
 std::string velocity_error(const VelocityDef& velocity);
 // The velocity at each position; throws otfluid::Error starting with `where` (the key and its value) when

@@ -569,14 +569,21 @@ SceneDef parse_scene_in(std::string_view toml_text, std::string_view source_name
         throw Error(source + ":" + std::to_string(e.source().begin.line) + ":" +
                     std::to_string(e.source().begin.column) + ": " + std::string(e.description()));
     }
+    // Where the run's length was given: 0 nowhere, 1 in the file, 2 by an override (detail::resolve_step_count).
+    int steps_given = root.at_path("simulation.steps").is_value() ? 1 : 0;
+    int end_time_given = root.at_path("simulation.end_time").is_value() ? 1 : 0;
     std::vector<Override> parsed_overrides;
     for (const std::string& text : overrides) {
         parsed_overrides.push_back(split_override(text));
         apply_override(root, parsed_overrides.back());
+        if (parsed_overrides.back().key == "simulation.steps") steps_given = 2;
+        if (parsed_overrides.back().key == "simulation.end_time") end_time_given = 2;
     }
     Reader reader(source, parsed_overrides, folder);
-    const SceneDef scene = reader.read(root);
-    detail::validate_scene(scene, [&](std::string_view key) { return reader.locate(key); });
+    SceneDef scene = reader.read(root);
+    const detail::KeyLocator where = [&](std::string_view key) { return reader.locate(key); };
+    detail::resolve_step_count(scene, steps_given, end_time_given, where);
+    detail::validate_scene(scene, where);
     return scene;
 }
 

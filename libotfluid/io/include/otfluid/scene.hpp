@@ -111,6 +111,7 @@ struct FluidDef {
 // integrator), and how long the run is and the seed of its layouts.
 struct SimulationDef : DynamicsDef {
     long steps = 200;
+    double end_time = 0.0;              // > 0: the run's length in seconds, steps = round(end_time / dt)
     std::uint64_t seed = 1;             // TOML integers are signed: at most 2^63 − 1 in a file
 
     friend bool operator==(const SimulationDef&, const SimulationDef&) = default;
@@ -233,6 +234,11 @@ struct Simulation {
 // The stepper definition alone (what make_simulation puts in Simulation::stepper), without the layout
 // work: for resuming a run from a state dump. Throws otfluid::Error if the scene does not validate.
 [[nodiscard]] StepperDef make_stepper_def(const SceneDef& scene);
+
+// The run's length in steps: round(end_time / dt) when simulation.end_time > 0 (validate_scene checks that
+// it is a whole number of steps within 1e-9 relative), else simulation.steps. A scene read from TOML already
+// has steps set so (docs/scenes.md, "[simulation]").
+long step_count(const SimulationDef& simulation);
 
 // The softness S = ε² ρ |g| / h of a fluid (h = sqrt(mean target area)): how far a resting particle sits
 // below its cell's centroid, in cell sizes (docs/scenes.md).
