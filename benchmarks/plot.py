@@ -644,22 +644,130 @@ if lbfgs_sim:
         out.append(f"| {run[0]['preset']} | {dt} | {len(run)} | {mean:.1f} / {median:g} / {worst} |")
     out.append("")
 
-baseline = read("default_scene_baseline.csv")
-if baseline:
-    table("The default scene against f5c63f4, alternating runs (whole process)",
+def whole_process_table(rows, baseline):
+    """Alternating whole-process runs of the default scene, the baseline build against this one."""
+    table(f"The default scene against {baseline}, alternating runs (whole process)",
           ["build", "runs", "median seconds", "min / max", "diagram evaluations", "exit codes"])
     medians = {}
-    for which in ("f5c63f4", "this"):
-        rows = [r for r in baseline if r["build"] == which]
-        if not rows:
+    for which in (baseline, "this"):
+        mine = [r for r in rows if r["build"] == which]
+        if not mine:
             continue
-        seconds = [float(r["seconds"]) for r in rows]
+        seconds = [float(r["seconds"]) for r in mine]
         medians[which] = statistics.median(seconds)
-        out.append(f"| {which} | {len(rows)} | {medians[which]:.2f} | {min(seconds):.2f} / {max(seconds):.2f} | "
-                   f"{rows[0]['diagram_evaluations']} | {' '.join(sorted(set(r['exit_code'] for r in rows)))} |")
+        out.append(f"| {which} | {len(mine)} | {medians[which]:.2f} | {min(seconds):.2f} / {max(seconds):.2f} | "
+                   f"{mine[0]['diagram_evaluations']} | {' '.join(sorted(set(r['exit_code'] for r in mine)))} |")
     if len(medians) == 2:
-        out.append(f"\nSpeed-up (ratio of the medians): {medians['f5c63f4'] / medians['this']:.2f}×.\n")
+        out.append(f"\nSpeed-up (ratio of the medians): {medians[baseline] / medians['this']:.2f}×.\n")
     out.append("")
+
+
+baseline = read("default_scene_baseline.csv")
+if baseline:
+    whole_process_table(baseline, "f5c63f4")
+
+# Cost against accuracy of the time step (benchmarks/cost_accuracy.sh; docs/benchmarks.md, "Cost against
+# accuracy"). Rows are matched to the reference (fixed Verlet steps of dt/8, tolerance 1e-10) by time. The
+# window is up to the reference's peak kinetic energy (the drop's impact; the dam break's front reaching the
+# far wall), where runs that differ agree before the splash makes their paths chaotic; "post-impact" is after.
+cost = read("cost_accuracy_steps.csv")
+if cost:
+    summary = []
+    for preset, rows in runs_of(cost, "preset").items():
+        preset = preset[0]
+        runs = runs_of(rows, "run")
+        reference = runs.pop(("reference",), None)
+        if not reference:
+            continue
+        key = lambda r: round(float(r["time"]), 9)
+        ref = {key(r): r for r in reference}
+        peak = max(reference, key=lambda r: float(r["kinetic_energy"]))
+        window_end = float(peak["time"])
+        scale_ke = float(peak["kinetic_energy"])
+        for (label,), run in runs.items():
+            inside = [r for r in run if float(r["time"]) <= window_end + 1e-12 and key(r) in ref]
+            after = [r for r in run if float(r["time"]) > window_end + 1e-12]
+            com = max((math.hypot(float(r["com_x"]) - float(ref[key(r)]["com_x"]),
+                                  float(r["com_y"]) - float(ref[key(r)]["com_y"])) for r in inside), default=float("nan"))
+            ke = max((abs(float(r["kinetic_energy"]) - float(ref[key(r)]["kinetic_energy"])) for r in inside),
+                     default=float("nan"))
+            # Diagrams per output step, at the preset's dt: a run at 2 dt has one row per two output steps.
+            per_output = float(run[0]["dt"]) / float(reference[0]["dt"]) if run else 1.0
+            evaluations = [int(r["evaluations"]) / per_output for r in run]
+            finished = abs(float(run[-1]["time"]) - float(reference[-1]["time"])) < 1e-9
+            summary.append({
+                "preset": preset, "run": label, "integrator": run[0]["integrator"], "adaptive": run[0]["adaptive"],
+                "dt": run[0]["dt"], "finished": int(finished), "end_time": run[-1]["time"],
+                "seconds": f"{sum(float(r['step_ms']) for r in run) / 1e3:.3f}",
+                "window_end": f"{window_end:g}",
+                "com_error_h": f"{com / CELL[preset]:.4g}", "kinetic_error": f"{ke / scale_ke:.4g}",
+                "diagrams_mean": f"{statistics.mean(evaluations):.2f}", "diagrams_worst": f"{max(evaluations):g}",
+                "diagrams_post_impact_mean": f"{statistics.mean(int(r['evaluations']) / per_output for r in after):.2f}" if after else "",
+                "substeps_mean": f"{statistics.mean(int(r['substeps']) for r in run) / per_output:.2f}",
+                "rejected_substeps": sum(int(r["rejected_substeps"]) for r in run),
+                "max_relative_move": f"{max(float(r['max_relative_move']) for r in run):.3g}",
+                "max_relative_move_window": f"{max(float(r['max_relative_move']) for r in inside):.3g}" if inside else "",
+            })
+    if summary:
+        with open(RESULTS / "cost_accuracy.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(summary[0]))
+            w.writeheader()
+            w.writerows(summary)
+        table("Cost against accuracy: errors up to the first impact against the reference (fixed Verlet, dt/8, 1e-10)",
+              ["preset", "run", "stepping s", "centre of mass error (cells)", "kinetic energy error", "diagrams per output step mean / worst / post-impact",
+               "sub-steps per step", "rejected", "largest relative move (cells)"])
+        for r in summary:
+            done = "" if r["finished"] else f" (failed at t = {float(r['end_time']):g} s)"
+            out.append(f"| {r['preset']} | {r['run']}{done} | {r['seconds']} | {r['com_error_h']} | {r['kinetic_error']} | "
+                       f"{r['diagrams_mean']} / {r['diagrams_worst']} / {r['diagrams_post_impact_mean']} | {r['substeps_mean']} | "
+                       f"{r['rejected_substeps']} | {r['max_relative_move']} |")
+        out.append("")
+        presets = list(dict.fromkeys(r["preset"] for r in summary))
+        fig, axes = plt.subplots(2, len(presets), figsize=(5.5 * len(presets), 8), squeeze=False)
+        marker = {"euler": "o", "verlet": "s"}
+        for c, preset in enumerate(presets):
+            for row, (column, name) in enumerate((("com_error_h", "centre-of-mass error (cell sizes)"),
+                                                  ("kinetic_error", "kinetic energy error (of its peak)"))):
+                ax = axes[row][c]
+                for integrator in ("euler", "verlet"):
+                    for adaptive, style, colour in (("0", "-", "tab:blue"), ("1", "--", "tab:orange")):
+                        # Against the diagrams (4/5 of a step's time, and deterministic): the stepping seconds
+                        # of this shared machine are in the table, too noisy under load to rank runs by.
+                        pts = sorted((float(r["diagrams_mean"]), float(r[column]), r["run"]) for r in summary
+                                     if r["preset"] == preset and r["integrator"] == integrator and r["adaptive"] == adaptive
+                                     and r["finished"] and float(r[column]) > 0)
+                        if not pts:
+                            continue
+                        colour = colour if integrator == "euler" else ("tab:green" if adaptive == "0" else "tab:red")
+                        ax.plot([p[0] for p in pts], [p[1] for p in pts], style, marker=marker[integrator], color=colour,
+                                label=f"{integrator} {'adaptive' if adaptive == '1' else 'fixed'}")
+                        for x, y, label in pts:
+                            ax.annotate(label.split(" ", 2)[-1], (x, y), fontsize=6, xytext=(3, 3), textcoords="offset points")
+                ax.set_xscale("log")
+                ax.set_yscale("log")
+                ax.set_xlabel("diagrams per output step of the preset's dt (mean)")
+                ax.set_ylabel(name)
+                ax.set_title(f"{preset}, up to the first impact", fontsize=10)
+                ax.grid(True, which="both", alpha=0.3)
+                ax.legend(fontsize=7)
+        save_figure(fig, "cost_accuracy.png")
+
+stability = read("stability_integrators.csv")
+if stability:
+    table("Stability of the integrators: largest energy growth (of the initial potential energy), drop at 300 particles",
+          ["integrator", "ω dt", "S = 0.05", "S = 0.2", "S = 1"])
+    for (integrator, omega_dt), rows in runs_of(stability, "integrator", "omega_dt").items():
+        cells = []
+        for r in rows:
+            growth = float(r["max_energy_growth"])
+            complete = r["steps"] == r["steps_requested"]
+            cells.append(f"{growth:.3g}" + ("" if complete else f" (failed at step {r['steps']})"))
+        out.append(f"| {integrator} | {omega_dt} | " + " | ".join(cells) + " |")
+    out.append("")
+
+against_9271412 = read("default_scene_9271412.csv")
+if against_9271412:
+    whole_process_table(against_9271412, "9271412")
 
 sections = read("sections.csv")
 if sections:

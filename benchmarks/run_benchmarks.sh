@@ -443,6 +443,14 @@ if wanted default-scene-baseline; then
   end
 fi
 
+# Cost against accuracy of the integrators and the adaptive step, and the default scene against 9271412
+# (docs/benchmarks.md, "Cost against accuracy"): its own script, which also draws its chart.
+if wanted cost-accuracy; then
+  begin cost-accuracy
+  "$root/benchmarks/cost_accuracy.sh" "$build"
+  end
+fi
+
 # 9. Charts.
 $python "$root/benchmarks/plot.py" "$results" "$root/docs/img"
 echo "results in $results, charts in $root/docs/img" >&2
