@@ -313,9 +313,9 @@ TEST_CASE("otfluid-run: an output folder holding a run is refused unless --overw
 TEST_CASE("otfluid-run: a bad scene or flag exits 2, names the problem and creates nothing", "[cli]") {
     const fs::path folder = scratch_folder("bad-scene");
     std::string text(otfluid::preset_text("drop"));
-    const auto dt = text.find("dt = 0.0025");
+    const auto dt = text.find("\ndt = ");
     REQUIRE(dt != std::string::npos);
-    text.replace(dt, std::string("dt = 0.0025").size(), "dt = -0.5");
+    text.replace(dt, text.find('\n', dt + 1) - dt, "\ndt = -0.5");
     write_text(folder / "bad.toml", text);
 
     struct Case {

@@ -246,15 +246,26 @@ TEST_CASE("a run killed at any moment resumes to the files of the uninterrupted 
 
 TEST_CASE("a finished run goes on with --steps to the files of the longer run, with and without air", "[cli][robustness]") {
     const fs::path folder = scratch_folder("longer");
-    // The drop writes VTK cells too: the continued series must list the same files at the same times.
+    // The drop writes VTK cells too: the continued series must list the same files at the same times. The
+    // adaptive Verlet drop resumes across sub-steps (a small max_relative_move splits its steps).
     for (const std::string& scene :
          {std::string("--preset drop --set fluid.0.particles=120 --vtk"),
+          std::string("--preset drop --set fluid.0.particles=120 --set simulation.adaptive=true "
+                      "--set 'simulation.integrator=\"verlet\"' --set simulation.max_relative_move=0.05"),
           std::string("--preset rayleigh-taylor --set fluid.0.particles=60 --set fluid.1.particles=60 --solver lbfgs")}) {
         INFO(scene);
         const std::string run = scene + " --frame-every 4 --dump-every 10 --image-size 48 --quiet";
         fs::remove_all(folder / "whole");
         fs::remove_all(folder / "short");
         REQUIRE(run_app(folder, run + " --steps 33 --out whole").code == 0);
+        if (scene.find("adaptive") != std::string::npos) {
+            // Some step after the resume point 23 must be split.
+            const Metrics metrics = read_metrics(folder / "whole" / "metrics.csv");
+            bool split = false;
+            for (std::size_t r = 0; r < metrics.rows.size(); ++r)
+                split = split || (metrics.number(r, "step") > 23 && metrics.number(r, "substeps") > 1);
+            CHECK(split);
+        }
         // 23 is neither a frame nor a dump step of the longer run: its final frame and dump must go.
         REQUIRE(run_app(folder, run + " --steps 23 --out short").code == 0);
         CHECK(fs::exists(folder / "short" / "state" / "step_00023.csv"));

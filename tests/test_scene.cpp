@@ -121,9 +121,10 @@ TEST_CASE("presets: drop first, each parses and makes a simulation of the right 
         // course is the one preset outside the measured stable region: its softness (S ≈ 3.7) is the point of it.
         if (name == "course") CHECK_THAT(stability_warning(scene), Contains("S = "));
         else CHECK(stability_warning(scene).empty());
-        // Stable symplectic Euler needs ω dt < 2; the presets keep it below 0.3.
+        // Both integrators need ω dt < 2 (docs/math.md, (S7)); the presets keep it below 0.6, half the ω dt = 1
+        // up to which the stability maps found every run stable.
         for (const FluidDef& fluid : scene.fluids)
-            CHECK(scene.simulation.dt / (scene.simulation.epsilon * std::sqrt(fluid.density)) < 0.3);
+            CHECK(scene.simulation.dt / (scene.simulation.epsilon * std::sqrt(fluid.density)) < 0.6);
     }
 }
 
@@ -446,8 +447,12 @@ TEST_CASE("the integrator and the adaptive step's keys reach the stepper, and ba
 }
 
 TEST_CASE("simulation.end_time sets the step count, and must be a whole number of steps that steps agrees with", "[scene]") {
-    // drop: dt = 0.0025, so 0.3 s is 120 steps (0.3 / 0.0025 is 119.99999999999999 in doubles: within 1e-9).
-    const SceneDef timed = preset_scene("drop", std::vector<std::string>{"simulation.end_time=0.3"});
+    // dt = 0.0025, so 0.3 s is 120 steps (0.3 / 0.0025 is 119.99999999999999 in doubles: within 1e-9).
+    const auto drop = [](std::vector<std::string> keys) {
+        keys.insert(keys.begin(), "simulation.dt=0.0025");
+        return preset_scene("drop", keys);
+    };
+    const SceneDef timed = drop({"simulation.end_time=0.3"});
     CHECK(timed.simulation.steps == 120);
     CHECK(step_count(timed.simulation) == 120);
     CHECK(parse_scene(to_toml(timed), "again") == timed);
@@ -456,18 +461,19 @@ TEST_CASE("simulation.end_time sets the step count, and must be a whole number o
     CHECK(longer.simulation.steps == 150);
     CHECK(longer.simulation.end_time == 0.0);
     // Given in the same place they must agree.
-    CHECK(preset_scene("drop", std::vector<std::string>{"simulation.end_time=0.3", "simulation.steps=120"}) == timed);
-    CHECK_THROWS_WITH(preset_scene("drop", std::vector<std::string>{"simulation.end_time=0.3", "simulation.steps=100"}),
+    CHECK(drop({"simulation.end_time=0.3", "simulation.steps=120"}) == timed);
+    CHECK_THROWS_WITH(drop({"simulation.end_time=0.3", "simulation.steps=100"}),
                       Contains("simulation.steps = 100 disagrees with simulation.end_time = 0.3 s (120 steps"));
     std::string both = to_toml(timed);
-    both.replace(both.find("steps = 120"), 11, "steps = 121");
+    REQUIRE(both.find("\nsteps = 120\n") != std::string::npos);
+    both.replace(both.find("\nsteps = 120\n"), 13, "\nsteps = 121\n");
     CHECK_THROWS_WITH(parse_scene(both, "both.toml"), Contains("both.toml:") && Contains("give one of them"));
-    CHECK_THROWS_WITH(preset_scene("drop", std::vector<std::string>{"simulation.end_time=0.301"}),
+    CHECK_THROWS_WITH(drop({"simulation.end_time=0.301"}),
                       Contains("simulation.end_time = 0.301 s is not a whole number of steps") && Contains("120.4"));
-    CHECK_THROWS_WITH(preset_scene("drop", std::vector<std::string>{"simulation.end_time=0.001"}),
+    CHECK_THROWS_WITH(drop({"simulation.end_time=0.001"}),
                       Contains("not a whole number of steps"));
     // Without end_time the count is steps; a scene built in code is checked too.
-    CHECK(step_count(preset_scene("drop").simulation) == 200);
+    CHECK(step_count(preset_scene("drop").simulation) == preset_scene("drop").simulation.steps);
     SceneDef code = preset_scene("drop");
     code.simulation.end_time = 0.0101;
     CHECK_THROWS_WITH(validate_scene(code), Contains("simulation.end_time") && Contains("whole number of steps"));

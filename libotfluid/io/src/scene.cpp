@@ -624,6 +624,10 @@ std::string stability_warning(const SceneDef& scene) {
     // (or only showed interior air): up to ω dt = 1 with Newton on CGAL; with L-BFGS or the clipper the dam
     // break's energy grew by 5-12 % at ω dt = 1, S = 0.05, so there up to the grid's 0.6. From ω dt = 1.5
     // every method grew at the low softnesses.
+    // Velocity Verlet has Euler's linear limit ω dt < 2 (docs/math.md, (S7)), and the small map of both
+    // (benchmarks/cost_accuracy.sh, results/stability_integrators.csv: drop, Newton on CGAL, ω dt up to 2.2)
+    // found it stable wherever Euler was up to ω dt = 1.5, and growing at 1.9 where Euler grew: one limit
+    // serves both integrators. With the adaptive step no sub-step exceeds ω τ = adaptive_omega_dt.
     const bool default_solver = scene.solver.method == OtMethod::newton && scene.solver.backend == DiagramBackend::cgal;
     const double stable_omega_dt = default_solver ? 1.0 : 0.6;
     constexpr double lowest_softness = 0.02;
@@ -634,7 +638,6 @@ std::string stability_warning(const SceneDef& scene) {
         const double s = norm(scene.simulation.gravity) > 0.0 ? softness(scene, f) : 0.0;
         const std::string where = "fluid." + std::to_string(f) + " (\"" + fluid.name + "\"): ω dt = " +
                                   rounded_text(omega_dt, 3) + ", S = " + rounded_text(s, 3);
-        // The adaptive step keeps ω τ ≤ adaptive_omega_dt in every sub-step (docs/math.md, (S8)).
         if (!scene.simulation.adaptive && omega_dt > stable_omega_dt)
             return where + ": above ω dt = " + rounded_text(stable_omega_dt, 3) +
                    " the stability maps of docs/validation.md found energy growth or particles leaving the box; "
