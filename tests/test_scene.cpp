@@ -113,19 +113,18 @@ TEST_CASE("presets: drop first, each parses and makes a simulation of the right 
             }
         }
         CHECK(sim.stepper.box == scene.box);
-        CHECK(sim.stepper.dt == scene.simulation.dt);
-        CHECK(sim.stepper.epsilon == scene.simulation.epsilon);
-        CHECK(sim.stepper.gravity == scene.simulation.gravity);
-        CHECK(sim.stepper.restitution == scene.simulation.restitution);
+        // [simulation] is the stepper's definition: every one of its fields, max_cfl and the integrator included.
+        CHECK(static_cast<const DynamicsDef&>(sim.stepper) == static_cast<const DynamicsDef&>(scene.simulation));
         CHECK(sim.stepper.free_surface == scene.free_surface());
         CHECK(sim.stepper.solver == scene.solver);
         CHECK(sim.setup.warning.empty());
         // course is the one preset outside the measured stable region: its softness (S ≈ 3.7) is the point of it.
         if (name == "course") CHECK_THAT(stability_warning(scene), Contains("S = "));
         else CHECK(stability_warning(scene).empty());
-        // Stable symplectic Euler needs ω dt < 2; the presets keep it below 0.3.
+        // Both integrators need ω dt < 2 (docs/math.md, (S7)); the presets keep it below 0.6, half the ω dt = 1
+        // up to which the stability maps found every run stable.
         for (const FluidDef& fluid : scene.fluids)
-            CHECK(scene.simulation.dt / (scene.simulation.epsilon * std::sqrt(fluid.density)) < 0.3);
+            CHECK(scene.simulation.dt / (scene.simulation.epsilon * std::sqrt(fluid.density)) < 0.6);
     }
 }
 
@@ -426,6 +425,58 @@ TEST_CASE("stability_warning: outside the measured stable region, a warning nami
     // rayleigh-taylor's light fluid is the one with the larger ω dt: named when dt grows.
     const std::string light = stability_warning(preset_scene("rayleigh-taylor", std::vector<std::string>{"simulation.dt=0.02"}));
     CHECK_THAT(light, Contains("fluid.1 (\"light\")"));
+}
+
+TEST_CASE("the integrator and the adaptive step's keys reach the stepper, and bad values name the key", "[scene]") {
+    const std::vector<std::string> keys{"simulation.integrator=\"verlet\"", "simulation.adaptive=true",
+                                        "simulation.max_relative_move=0.25", "simulation.max_cfl=0.3"};
+    const SceneDef scene = preset_scene("drop", keys);
+    const StepperDef def = make_stepper_def(scene);
+    CHECK(def.integrator == Integrator::verlet);
+    CHECK(def.adaptive);
+    CHECK(def.max_relative_move == 0.25);
+    CHECK(def.max_cfl == 0.3);
+    CHECK(parse_scene(to_toml(scene), "again") == scene);
+    CHECK_THROWS_WITH(preset_scene("drop", std::vector<std::string>{"simulation.integrator=\"rk4\""}),
+                      Contains("simulation.integrator") && Contains("verlet"));
+    CHECK_THROWS_WITH(preset_scene("drop", std::vector<std::string>{"simulation.max_relative_move=0"}),
+                      Contains("simulation.max_relative_move") && Contains("positive"));
+    // With the adaptive step every sub-step keeps ω τ ≤ 0.5, so a large ω dt is no longer outside the maps.
+    CHECK_FALSE(stability_warning(preset_scene("drop", std::vector<std::string>{"simulation.dt=0.02"})).empty());
+    CHECK(stability_warning(preset_scene("drop", std::vector<std::string>{"simulation.dt=0.02", "simulation.adaptive=true"})).empty());
+}
+
+TEST_CASE("simulation.end_time sets the step count, and must be a whole number of steps that steps agrees with", "[scene]") {
+    // dt = 0.0025, so 0.3 s is 120 steps (0.3 / 0.0025 is 119.99999999999999 in doubles: within 1e-9).
+    const auto drop = [](std::vector<std::string> keys) {
+        keys.insert(keys.begin(), "simulation.dt=0.0025");
+        return preset_scene("drop", keys);
+    };
+    const SceneDef timed = drop({"simulation.end_time=0.3"});
+    CHECK(timed.simulation.steps == 120);
+    CHECK(step_count(timed.simulation) == 120);
+    CHECK(parse_scene(to_toml(timed), "again") == timed);
+    // The preset's own steps = 200 gives way to the override; an override of steps to an end time in the file.
+    const SceneDef longer = parse_scene(to_toml(timed), "again", std::vector<std::string>{"simulation.steps=150"});
+    CHECK(longer.simulation.steps == 150);
+    CHECK(longer.simulation.end_time == 0.0);
+    // Given in the same place they must agree.
+    CHECK(drop({"simulation.end_time=0.3", "simulation.steps=120"}) == timed);
+    CHECK_THROWS_WITH(drop({"simulation.end_time=0.3", "simulation.steps=100"}),
+                      Contains("simulation.steps = 100 disagrees with simulation.end_time = 0.3 s (120 steps"));
+    std::string both = to_toml(timed);
+    REQUIRE(both.find("\nsteps = 120\n") != std::string::npos);
+    both.replace(both.find("\nsteps = 120\n"), 13, "\nsteps = 121\n");
+    CHECK_THROWS_WITH(parse_scene(both, "both.toml"), Contains("both.toml:") && Contains("give one of them"));
+    CHECK_THROWS_WITH(drop({"simulation.end_time=0.301"}),
+                      Contains("simulation.end_time = 0.301 s is not a whole number of steps") && Contains("120.4"));
+    CHECK_THROWS_WITH(drop({"simulation.end_time=0.001"}),
+                      Contains("not a whole number of steps"));
+    // Without end_time the count is steps; a scene built in code is checked too.
+    CHECK(step_count(preset_scene("drop").simulation) == preset_scene("drop").simulation.steps);
+    SceneDef code = preset_scene("drop");
+    code.simulation.end_time = 0.0101;
+    CHECK_THROWS_WITH(validate_scene(code), Contains("simulation.end_time") && Contains("whole number of steps"));
 }
 
 TEST_CASE("layouts are deterministic from the seed", "[scene]") {

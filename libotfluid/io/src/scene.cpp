@@ -127,6 +127,7 @@ public:
     ScenePlan run() const {
         visit_tables(scene_, [&](std::string_view table, const auto& def) { check_table(table, def); });
         check_box();
+        if (const std::string why = end_time_error(scene_.simulation); !why.empty()) fail_about("simulation.end_time", why);
         return check_fluids();
     }
 
@@ -303,6 +304,42 @@ void list_keys(std::vector<SceneKey>& keys, std::string_view prefix, const Def& 
 }  // namespace
 
 ScenePlan validate_scene(const SceneDef& scene, const KeyLocator& where) { return Checker(scene, where).run(); }
+
+namespace {
+// end_time / dt, and the whole number of steps nearest to it.
+std::pair<double, long> steps_of(const SimulationDef& simulation) {
+    const double steps = simulation.end_time / simulation.dt;
+    return {steps, std::isfinite(steps) && steps < 9e15 ? std::lround(steps) : -1};
+}
+}  // namespace
+
+std::string end_time_error(const SimulationDef& simulation) {
+    if (!(simulation.end_time > 0.0) || !(simulation.dt > 0.0)) return {};
+    const auto [steps, whole] = steps_of(simulation);
+    if (whole < 1 || std::abs(static_cast<double>(whole) * simulation.dt - simulation.end_time) > 1e-9 * simulation.end_time)
+        return format_number(simulation.end_time) + " s is not a whole number of steps of simulation.dt = " +
+               format_number(simulation.dt) + " (end_time / dt = " + rounded_text(steps, 6) +
+               "): make it a multiple of dt, within 1e-9 relative";
+    return {};
+}
+
+void resolve_step_count(SceneDef& scene, int steps_given, int end_time_given, const KeyLocator& where) {
+    SimulationDef& simulation = scene.simulation;
+    if (!(simulation.end_time > 0.0) || !(simulation.dt > 0.0)) return;   // a bad dt is validate_scene's to report
+    if (steps_given > end_time_given) {
+        simulation.end_time = 0.0;   // --steps on a scene with an end time, as --resume --steps does
+        return;
+    }
+    if (const std::string why = end_time_error(simulation); !why.empty())
+        throw Error(where("simulation.end_time") + ": simulation.end_time = " + why);
+    const long steps = steps_of(simulation).second;
+    if (steps_given == end_time_given && simulation.steps != steps)
+        throw Error(where("simulation.steps") + ": simulation.steps = " + std::to_string(simulation.steps) +
+                    " disagrees with simulation.end_time = " + format_number(simulation.end_time) + " s (" +
+                    std::to_string(steps) + " steps of dt = " + format_number(simulation.dt) +
+                    "): give one of them");
+    simulation.steps = steps;
+}
 
 std::vector<int> particles_per_shape(const FluidDef& fluid) {
     const double total = fluid.area();
@@ -489,11 +526,7 @@ StepperDef stepper_def_of(const SceneDef& scene) {
     }
     stepper.box = scene.box;
     stepper.free_surface = scene.free_surface();
-    stepper.gravity = scene.simulation.gravity;
-    stepper.epsilon = scene.simulation.epsilon;
-    stepper.dt = scene.simulation.dt;
-    stepper.restitution = scene.simulation.restitution;
-    stepper.max_cfl = scene.simulation.max_cfl;
+    static_cast<DynamicsDef&>(stepper) = scene.simulation;   // [simulation] is the stepper's own definition
     stepper.solver = scene.solver;
     return stepper;
 }
@@ -570,6 +603,11 @@ Simulation make_simulation(const SceneDef& scene) {
     return simulation;
 }
 
+long step_count(const SimulationDef& simulation) {
+    return simulation.end_time > 0.0 && simulation.dt > 0.0 ? std::lround(simulation.end_time / simulation.dt)
+                                                            : simulation.steps;
+}
+
 double softness(const SceneDef& scene, std::size_t fluid_index) {
     if (fluid_index >= scene.fluids.size())
         throw Error("softness: fluid index " + std::to_string(fluid_index) + " out of range (the scene has " +
@@ -625,6 +663,10 @@ std::string stability_warning(const SceneDef& scene) {
     // (or only showed interior air): up to ω dt = 1 with Newton on CGAL; with L-BFGS or the clipper the dam
     // break's energy grew by 5-12 % at ω dt = 1, S = 0.05, so there up to the grid's 0.6. From ω dt = 1.5
     // every method grew at the low softnesses.
+    // Velocity Verlet has Euler's linear limit ω dt < 2 (docs/math.md, (S7)), and the small map of both
+    // (benchmarks/cost_accuracy.sh, results/stability_integrators.csv: drop, Newton on CGAL, ω dt up to 2.2)
+    // found it stable wherever Euler was up to ω dt = 1.5, and growing at 1.9 where Euler grew: one limit
+    // serves both integrators. With the adaptive step no sub-step exceeds ω τ = adaptive_omega_dt.
     const bool default_solver = scene.solver.method == OtMethod::newton && scene.solver.backend == DiagramBackend::cgal;
     const double stable_omega_dt = default_solver ? 1.0 : 0.6;
     constexpr double lowest_softness = 0.02;
@@ -635,7 +677,7 @@ std::string stability_warning(const SceneDef& scene) {
         const double s = norm(scene.simulation.gravity) > 0.0 ? softness(scene, f) : 0.0;
         const std::string where = "fluid." + std::to_string(f) + " (\"" + fluid.name + "\"): ω dt = " +
                                   rounded_text(omega_dt, 3) + ", S = " + rounded_text(s, 3);
-        if (omega_dt > stable_omega_dt)
+        if (!scene.simulation.adaptive && omega_dt > stable_omega_dt)
             return where + ": above ω dt = " + rounded_text(stable_omega_dt, 3) +
                    " the stability maps of docs/validation.md found energy growth or particles leaving the box; "
                    "make dt smaller or ε larger";

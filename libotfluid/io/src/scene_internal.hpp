@@ -124,6 +124,12 @@ ScenePlan validate_scene(const SceneDef& scene, const KeyLocator& where);
 
 // Text the user gave, cut to its first 100 characters and its length for a message (scene_toml.cpp).
 std::string elided(std::string_view text);
+// simulation.end_time against dt: "" when it is 0 or a whole number of steps within 1e-9 relative, else why not.
+std::string end_time_error(const SimulationDef& simulation);
+// A scene read from a file, its run's length given by steps or end_time (> 0) or both: the one given later
+// wins, an override (--set, --steps) over the file (steps winning clears end_time); given at the same level,
+// they must agree. `*_given`: 0 not given, 1 in the file, 2 by an override. Throws otfluid::Error naming the key.
+void resolve_step_count(SceneDef& scene, int steps_given, int end_time_given, const KeyLocator& where);
 
 // Why a velocity's expressions cannot be evaluated (empty, or muparser's reason), or "" when they can.
 std::string velocity_error(const VelocityDef& velocity);

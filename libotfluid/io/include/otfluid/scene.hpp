@@ -110,16 +110,12 @@ struct FluidDef {
     friend bool operator==(const FluidDef&, const FluidDef&) = default;
 };
 
-// [simulation]
-struct SimulationDef {
-    Vec2 gravity{0.0, -9.81};
-    double epsilon = 0.01;              // spring length scale ε
-    double dt = 0.002;
+// [simulation]: the stepper's own DynamicsDef (stepper.hpp: gravity, ε, dt, walls, sub-steps, the
+// integrator), and how long the run is and the seed of its layouts.
+struct SimulationDef : DynamicsDef {
     long steps = 200;
-    double restitution = 0.5;
+    double end_time = 0.0;              // > 0: the run's length in seconds, steps = round(end_time / dt)
     std::uint64_t seed = 1;             // TOML integers are signed: at most 2^63 − 1 in a file
-    double max_cfl = 0.0;               // > 0: steps split so that no particle moves more than this many cell
-                                        // sizes per sub-step (docs/math.md, (S5)); 0: never split
 
     friend bool operator==(const SimulationDef&, const SimulationDef&) = default;
 };
@@ -244,6 +240,11 @@ struct Simulation {
 // The stepper definition alone (what make_simulation puts in Simulation::stepper), without the layout
 // work: for resuming a run from a state dump. Throws otfluid::Error if the scene does not validate.
 [[nodiscard]] StepperDef make_stepper_def(const SceneDef& scene);
+
+// The run's length in steps: round(end_time / dt) when simulation.end_time > 0 (validate_scene checks that
+// it is a whole number of steps within 1e-9 relative), else simulation.steps. A scene read from TOML already
+// has steps set so (docs/scenes.md, "[simulation]").
+long step_count(const SimulationDef& simulation);
 
 // The softness S = ε² ρ |g| / h of a fluid (h = sqrt(mean target area)): how far a resting particle sits
 // below its cell's centroid, in cell sizes (docs/scenes.md).
