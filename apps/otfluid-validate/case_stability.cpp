@@ -27,6 +27,9 @@ otfluid::SceneDef map_scene(const std::string& preset, double omega_dt, double s
     scene.simulation.epsilon = epsilon_for(softness, h, scene.fluids[0].density, g);
     scene.simulation.dt = omega_dt * scene.simulation.epsilon * std::sqrt(scene.fluids[0].density);
     scene.simulation.steps = std::max(min_steps, std::lround(t_end / scene.simulation.dt));
+    // The maps of docs/validation.md are symplectic Euler's; the presets now step with Verlet, whose limit
+    // docs/math.md (S7) measures on its own small map.
+    scene.simulation.integrator = otfluid::Integrator::euler;
     apply(solve, scene);
     return scene;
 }
