@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -610,8 +611,10 @@ TEST_CASE("hydrostatic layout: wrong lattices are errors that say what to change
     CHECK(single.state.positions.size() == 50);
 
     // The hexagonal lattice: whole rows of round(sqrt(n W / H · √3/2)) columns, about √3/2 of a column high.
+    // The nearest count the same check accepts, 966 and 1034 being as near (ties go to the smaller).
     CHECK_THROWS_WITH(preset_scene("tank", std::vector<std::string>{"fluid.0.particles=1000"}),
-                      Contains("1000 particles are not whole rows of 47 columns") && Contains("try 1034 particles"));
+                      Contains("1000 particles are not whole rows of 47 columns") && Contains("try 966 particles"));
+    CHECK(preset_scene("tank", std::vector<std::string>{"fluid.0.particles=966"}).fluids[0].particles == 966);
     // Layers share their columns and their lattice, and rest on one another.
     const std::string two_layers =
         "[simulation]\nepsilon = 0.012\n[[fluid]]\nname = \"bottom\"\ndensity = 2.0\nlayout = \"hydrostatic\"\n"
@@ -624,17 +627,17 @@ TEST_CASE("hydrostatic layout: wrong lattices are errors that say what to change
     CHECK_THROWS_WITH(parse_scene(two_layers, "layers.toml", std::vector<std::string>{"fluid.0.particles=1026"}),
                       Contains("fluid.1.particles: 600 particles are not whole rows of the 54 columns hydrostatic "
                                "layers share (those of fluid.0)") &&
-                          Contains("try 648 particles"));
+                          Contains("try 594 particles"));
     CHECK_THROWS_WITH(parse_scene(two_layers, "layers.toml",
-                                  std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=648",
+                                  std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=594",
                                                            "fluid.1.region.0.min=[0.0, 0.31]"}),
                       Contains("fluid.1.region.0") && Contains("is not the top 0.3 of fluid.0"));
     CHECK_THROWS_WITH(parse_scene(two_layers, "layers.toml",
-                                  std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=648",
+                                  std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=594",
                                                            "fluid.1.lattice=square"}),
                       Contains("fluid.1.lattice: hydrostatic layers share their lattice"));
     CHECK(make_simulation(parse_scene(two_layers, "layers.toml",
-                                      std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=648"}))
+                                      std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=594"}))
               .setup.warning.empty());
 }
 
@@ -887,25 +890,157 @@ TEST_CASE("file layout: positions and velocities from a CSV file or a state dump
     CHECK(again.state.positions == stepper.state().positions);
     CHECK(again.state.velocities == stepper.state().velocities);
 
-    // Errors name the key, the file and what is wrong.
-    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.particles=4"}),
+    // Checking a scene reads no file (so that --resume needs none): the errors come when the simulation is
+    // made, and name the key, the file and what is wrong.
+    const auto made = [&](const std::vector<std::string>& overrides) {
+        return make_simulation(load_scene(folder / "scene.toml", overrides));
+    };
+    CHECK_NOTHROW(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.particles=4"}));
+    CHECK_THROWS_WITH(made({"fluid.0.particles=4"}),
                       Contains("fluid.0.file = \"") && Contains("3 particles, but fluid.0.particles = 4: set it to 3"));
     test::write_text(folder / "outside.csv", "x,y\n0.5,1.5\n");
-    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=" + (folder / "outside.csv").string(),
-                                                                                "fluid.0.particles=1"}),
+    CHECK_THROWS_WITH(made({"fluid.0.file=" + (folder / "outside.csv").string(), "fluid.0.particles=1"}),
                       Contains("outside.csv:2: the particle at [0.5, 1.5] lies outside the box"));
     test::write_text(folder / "half.csv", "x,y,vx\n0.5,0.5,1.0\n");
-    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=" + (folder / "half.csv").string(),
-                                                                                "fluid.0.particles=1"}),
+    CHECK_THROWS_WITH(made({"fluid.0.file=" + (folder / "half.csv").string(), "fluid.0.particles=1"}),
                       Contains("both vx and vy, or neither"));
     test::write_text(folder / "no_y.csv", "x\n0.5\n");
-    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=" + (folder / "no_y.csv").string(),
-                                                                                "fluid.0.particles=1"}),
+    CHECK_THROWS_WITH(made({"fluid.0.file=" + (folder / "no_y.csv").string(), "fluid.0.particles=1"}),
                       Contains("no column \"y\""));
-    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=missing.csv"}),
-                      Contains("--set fluid.0.file=missing.csv: fluid.0.file") && Contains("no such file"));
+    CHECK_NOTHROW(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=missing.csv"}));
+    CHECK_THROWS_WITH(made({"fluid.0.file=missing.csv"}), Contains("scene scene: fluid.0.file = \"") &&
+                                                                 Contains("missing.csv") && Contains("no such file"));
     CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.layout=relaxed"}),
                       Contains("only layout = \"file\" reads a file"));
     CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=\"\""}),
                       Contains("layout = \"file\" needs the file"));
+}
+
+namespace {
+// The tank's layer as the core takes it: plain inputs, no scene.
+HydrostaticDef tank_def(LatticeKind lattice, long particles) {
+    HydrostaticDef def;
+    def.box = Box{{0.0, 0.0}, {1.0, 1.0}};
+    def.epsilon = 0.01;
+    def.lattice = lattice;
+    def.layers.push_back({Box{{0.0, 0.0}, {1.0, 0.4}}, 1.0, particles, ""});
+    return def;
+}
+}  // namespace
+
+TEST_CASE("initial states in the core: errors carry the layer and the shape, the scene maps them to keys", "[scene]") {
+    // A lattice count that fills no shape: the second shape of layer 3.
+    const std::vector<Shape> region{Shape{Shape::Kind::disk, {0.3, 0.5}, 0.1, {}}, Shape{Shape::Kind::disk, {0.7, 0.5}, 0.1, {}}};
+    try {
+        check_lattice(region, 12, LatticeKind::square, 3);
+        FAIL("no error");
+    } catch (const InitialStateError& e) {
+        CHECK(e.input == LayoutInput::particles);
+        CHECK(e.layer == 3);
+        CHECK(e.shape == 0);
+        CHECK_THAT(std::string(e.what()), Contains("layer 3 (shape 0): 6 particles (6 of them in shape 0, by area) cut a shell"));
+    }
+    // A stack whose second layer (index 1 here) does not rest on the first.
+    HydrostaticDef def = tank_def(LatticeKind::hexagonal, 1034);
+    def.layers.insert(def.layers.begin(), {Box{{0.0, 0.45}, {1.0, 0.6}}, 1.0, 470, ""});
+    try {
+        (void)plan_hydrostatic_stack(def);
+        FAIL("no error");
+    } catch (const InitialStateError& e) {
+        CHECK(e.input == LayoutInput::region);
+        CHECK(e.layer == 0);
+        CHECK_THAT(e.reason, Contains("min.y = 0.45 is not the top 0.4 of layer 1"));
+    }
+    // Planning builds nothing; the stack has its sites, the same as the scene's.
+    const HydrostaticStack plan = plan_hydrostatic_stack(tank_def(LatticeKind::hexagonal, 1034));
+    CHECK(plan.positions.empty());
+    CHECK(plan.columns == 47);
+    const SceneDef tank_scene = preset_scene("tank");
+    HydrostaticDef tank_inputs = tank_def(LatticeKind::hexagonal, 1034);
+    tank_inputs.epsilon = tank_scene.simulation.epsilon;
+    const HydrostaticStack stack = hydrostatic_stack(tank_inputs);
+    const Simulation tank = make_simulation(tank_scene);
+    REQUIRE(stack.positions.size() == 1034);
+    CHECK(stack.positions != tank.state.positions);
+    // The scene's are settled (eq. (H9)); settling the core's stack gives them bit for bit.
+    HydrostaticStack settled = stack;
+    (void)settle_hydrostatic_stack(settled, tank_scene.solver);
+    CHECK(settled.positions == tank.state.positions);
+}
+
+TEST_CASE("hydrostatic count: every count from 100 to 5000 is accepted or refused with a count that is accepted", "[scene]") {
+    // The count check alone (no solve): the tank on both lattices, and the upper layer of a two-layer stack.
+    HydrostaticDef two = tank_def(LatticeKind::hexagonal, 1034);
+    two.layers[0].rectangle.max.y = 0.3;
+    two.layers[0].particles = 1026;
+    two.layers.push_back({Box{{0.0, 0.3}, {1.0, 0.7}}, 2.0, 0, ""});
+    struct Case {
+        const char* name;
+        HydrostaticDef def;
+        std::size_t layer;
+    };
+    const std::vector<Case> cases{{"hexagonal tank", tank_def(LatticeKind::hexagonal, 0), 0},
+                                  {"square tank", tank_def(LatticeKind::square, 0), 0},
+                                  {"upper layer", two, 1}};
+    for (const Case& c : cases) {
+        int refused = 0;
+        std::set<long> planned;
+        for (long n = 100; n <= 5000; ++n) {
+            HydrostaticDef def = c.def;
+            def.layers[c.layer].particles = n;
+            std::string message;
+            try {
+                (void)check_hydrostatic_counts(def);
+            } catch (const InitialStateError& e) {
+                // Too soft or too stiff for this count's cells: the message gives the ε that works instead.
+                if (e.input == LayoutInput::softness) {
+                    CHECK_THAT(e.reason, Contains("make ε"));
+                    continue;
+                }
+                message = e.reason;
+            }
+            const long nearest = nearest_hydrostatic_count(def, c.layer, n);
+            if (message.empty()) {
+                if (nearest != n) FAIL(c.name << ": " << n << " is accepted, but the nearest count is " << nearest);
+                continue;
+            }
+            ++refused;
+            const auto at = message.find("try ");
+            if (at == std::string::npos || nearest == 0) FAIL(c.name << ": " << n << " refused with no count: " << message);
+            const long suggested = std::stol(message.substr(at + 4));
+            if (suggested != nearest) FAIL(c.name << ": " << n << ": suggests " << suggested << ", nearest " << nearest);
+            def.layers[c.layer].particles = suggested;
+            try {
+                (void)check_hydrostatic_counts(def);
+            } catch (const InitialStateError& e) {
+                FAIL(c.name << ": " << n << " suggests " << suggested << ", which is refused: " << e.what());
+            }
+            // The few distinct suggestions also pass the whole plan (a square lattice's top row too).
+            if (planned.insert(suggested).second) CHECK_NOTHROW(plan_hydrostatic_stack(def));
+        }
+        INFO(c.name << ": " << refused << " of 4901 counts refused");
+        CHECK(refused > 0);
+    }
+}
+
+TEST_CASE("interface perturbation: a wavenumber the lattice cannot carry or an amplitude that folds it are errors", "[scene]") {
+    // Once every position was NaN (sinh overflowed) and the run wrote a folder; at amplitude 5 particles left
+    // the box and the first solve failed. Both are refused while reading, naming the key and the bound.
+    CHECK_THROWS_WITH(preset_scene("rayleigh-taylor", std::vector<std::string>{"initial.perturbation_wavenumber=1000"}),
+                      Contains("initial.perturbation_wavenumber = 1000") && Contains("at most 21"));
+    CHECK_THROWS_WITH(preset_scene("rayleigh-taylor", std::vector<std::string>{"initial.perturbation_amplitude=5.0"}),
+                      Contains("initial.perturbation_amplitude = 5.0") && Contains("too large"));
+    CHECK_THROWS_WITH(preset_scene("rayleigh-taylor", std::vector<std::string>{"initial.perturbation_amplitude=-5.0"}),
+                      Contains("too large"));
+    // The largest accepted wavenumber and an amplitude just under the bound make finite states inside the box.
+    for (const auto& overrides : {std::vector<std::string>{"initial.perturbation_wavenumber=21",
+                                                           "initial.perturbation_amplitude=0.003"},
+                                  std::vector<std::string>{"initial.perturbation_amplitude=0.075"}}) {
+        const SceneDef scene = preset_scene("rayleigh-taylor", overrides);
+        const Simulation sim = make_simulation(scene);
+        for (const Vec2 p : sim.state.positions) {
+            CHECK(std::isfinite(p.x));
+            CHECK(scene.box.contains(p));
+        }
+    }
 }

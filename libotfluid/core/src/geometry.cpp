@@ -253,4 +253,33 @@ void detail::intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 centre, 
     return;
 }
 
+double Shape::area() const {
+    return kind == Kind::disk ? std::numbers::pi * radius * radius : rectangle.area();
+}
+
+bool Shape::contains(Vec2 p) const {
+    return kind == Kind::disk ? squared_norm(p - centre) <= radius * radius : rectangle.contains(p);
+}
+
+Box Shape::bounds() const {
+    if (kind == Kind::rectangle) return rectangle;
+    return Box{centre - Vec2{radius, radius}, centre + Vec2{radius, radius}};
+}
+
+bool operator==(const Shape& a, const Shape& b) {
+    if (a.kind != b.kind) return false;
+    return a.kind == Shape::Kind::disk ? a.centre == b.centre && a.radius == b.radius : a.rectangle == b.rectangle;
+}
+
+void keep_inside(const Shape& shape, Vec2& p) {
+    if (shape.contains(p)) return;
+    if (shape.kind == Shape::Kind::rectangle) {
+        const Box& r = shape.rectangle;
+        p = {std::clamp(p.x, r.min.x, r.max.x), std::clamp(p.y, r.min.y, r.max.y)};
+        return;
+    }
+    const Vec2 offset = p - shape.centre;
+    p = shape.centre + (shape.radius * (1.0 - 1e-12) / norm(offset)) * offset;
+}
+
 }  // namespace otfluid

@@ -1,6 +1,8 @@
 // Scene checks, the key list and the simulation a scene makes. Reading and writing TOML is in
-// scene_toml.cpp, the initial particle positions in scene_layout.cpp, the keys and their limits in
-// scene_schema.hpp (listed in docs/scenes.md).
+// scene_toml.cpp, the layouts' checks and the file layout in scene_layout.cpp, the scene's hydrostatic
+// stack in scene_hydrostatic.cpp, the layouts themselves in the core (otfluid/initial_state.hpp), the keys
+// and their limits in scene_schema.hpp (listed in docs/scenes.md). Checking builds nothing and reads no
+// file; only make_simulation does.
 #include <algorithm>
 #include <charconv>
 #include <chrono>
@@ -8,11 +10,13 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <string>
 
 #include "otfluid/error.hpp"
 #include "otfluid/format.hpp"
+#include "otfluid/initial_state.hpp"
 #include "otfluid/scene.hpp"
 #include "scene_internal.hpp"
 #include "scene_schema.hpp"
@@ -32,24 +36,6 @@ std::string box_limit_violation(const Box& box) {
                number_text(SceneLimits::min_relative_side) + " of its largest corner coordinate (" +
                detail::format_number(largest) + ")";
     return {};
-}
-
-double Shape::area() const {
-    return kind == Kind::disk ? std::numbers::pi * radius * radius : rectangle.area();
-}
-
-bool Shape::contains(Vec2 p) const {
-    return kind == Kind::disk ? squared_norm(p - centre) <= radius * radius : rectangle.contains(p);
-}
-
-Box Shape::bounds() const {
-    if (kind == Kind::rectangle) return rectangle;
-    return Box{centre - Vec2{radius, radius}, centre + Vec2{radius, radius}};
-}
-
-bool operator==(const Shape& a, const Shape& b) {
-    if (a.kind != b.kind) return false;
-    return a.kind == Shape::Kind::disk ? a.centre == b.centre && a.radius == b.radius : a.rectangle == b.rectangle;
 }
 
 double FluidDef::area() const {
@@ -74,40 +60,6 @@ long SceneDef::particle_count() const {
 
 namespace detail {
 
-std::string dotted(std::string_view prefix, std::string_view key) {
-    return prefix.empty() ? std::string(key) : std::string(prefix) + "." + std::string(key);
-}
-
-std::string format_number(double value) {
-    // Non-finite values only appear in error messages (the checks reject them), in TOML spelling.
-    if (!std::isfinite(value)) return number_text(value);
-    std::string text = format_double(value);
-    // "1" or "-9" would read back as TOML integers; "1e-06" and "0.5" are already floats.
-    if (text.find_first_of(".e") == std::string::npos) text += ".0";
-    return text;
-}
-
-std::string velocity_component_text(const std::string& component) {
-    double value = 0.0;
-    const char* end = component.data() + component.size();
-    const auto [stop, error] = std::from_chars(component.data(), end, value);
-    if (error == std::errc{} && stop == end && std::isfinite(value) && format_number(value) == component)
-        return component;
-    return quoted_string(component);
-}
-
-std::string pair_text(const std::string& a, const std::string& b) {
-    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "[" + std::string temporaries.
-    std::string text = "[";
-    text += a;
-    text += ", ";
-    text += b;
-    text += "]";
-    return text;
-}
-
-std::string vec_text(Vec2 v) { return pair_text(format_number(v.x), format_number(v.y)); }
-
 namespace {
 
 std::string shape_text(const Shape& shape) {
@@ -116,18 +68,16 @@ std::string shape_text(const Shape& shape) {
     return "rectangle " + vec_text(shape.rectangle.min) + "–" + vec_text(shape.rectangle.max);
 }
 
-std::string fluid_key(std::size_t f) { return "fluid." + std::to_string(f); }
-std::string shape_key(std::size_t f, std::size_t s) { return fluid_key(f) + ".region." + std::to_string(s); }
-
 // Checks one scene against the limits of the schema and docs/scenes.md; every message starts with where(key).
 class Checker {
 public:
     Checker(const SceneDef& scene, const KeyLocator& where) : scene_(scene), where_(where) {}
 
-    ScenePlan run() const {
+    void run() const {
         visit_tables(scene_, [&](std::string_view table, const auto& def) { check_table(table, def); });
         check_box();
-        return check_fluids();
+        check_fluids();
+        check_layouts(scene_, where_);
     }
 
 private:
@@ -161,10 +111,9 @@ private:
             fail("box", vec_text(box.min) + "–" + vec_text(box.max), why);
     }
 
-    ScenePlan check_fluids() const {
+    void check_fluids() const {
         if (scene_.fluids.empty()) fail_about("fluid", "a scene needs at least one [[fluid]]");
-        ScenePlan plan;
-        for (std::size_t f = 0; f < scene_.fluids.size(); ++f) plan.particles.push_back(check_fluid(f));
+        for (std::size_t f = 0; f < scene_.fluids.size(); ++f) check_fluid(f);
         if (scene_.particle_count() > SceneLimits::max_particles)
             fail_about("fluid", "the fluids have " + std::to_string(scene_.particle_count()) + " particles in all: " +
                                     too_many_particles(scene_.particle_count()));
@@ -174,27 +123,10 @@ private:
         if (volume > box_area * (1.0 + 1e-12))
             fail_about("fluid", "the fluids' total area " + format_number(volume) + " exceeds the box area " +
                                     format_number(box_area));
-        const bool any_hydrostatic = std::any_of(scene_.fluids.begin(), scene_.fluids.end(),
-                                                 [](const FluidDef& f) { return f.layout == Layout::hydrostatic; });
-        if (any_hydrostatic) plan.stack = hydrostatic_stack(scene_, where_);
-        check_perturbation(plan);
-        return plan;
     }
 
-    void check_perturbation(const ScenePlan& plan) const {
-        const InitialDef& initial = scene_.initial;
-        if (initial.perturbation_amplitude == 0.0 || initial.perturbation_shape != PerturbationShape::interface) return;
-        if (!plan.stack || plan.stack->layers.size() < 2)
-            fail("initial.perturbation_shape", toml_value(initial.perturbation_shape),
-                 "the interface perturbation displaces the interface of a stack of two or more hydrostatic layers, "
-                 "and this scene has " + std::string(plan.stack ? "one" : "none"));
-        if (initial.perturbation_wavenumber < 1)
-            fail("initial.perturbation_wavenumber", toml_value(initial.perturbation_wavenumber),
-                 "the interface perturbation needs a wavenumber of at least 1");
-    }
-
-    // A fluid's keys, shapes and layout; the positions of a lattice or file layout.
-    FileParticles check_fluid(std::size_t f) const {
+    // A fluid's keys, shapes and layout key by key (the layouts' own checks: check_layouts).
+    void check_fluid(std::size_t f) const {
         const FluidDef& fluid = scene_.fluids[f];
         const std::string key = fluid_key(f);
         check_table(key, fluid);
@@ -211,15 +143,14 @@ private:
         if (!fluid.file.empty() && fluid.layout != Layout::file)
             fail(dotted(key, "file"), toml_value(fluid.file),
                  "only layout = \"file\" reads a file (this fluid's layout is " + toml_value(fluid.layout) + ")");
-        if (fluid.layout == Layout::hydrostatic) return {};
-        if (fluid.layout == Layout::file) return file_layout(scene_, f, key, where_);
-        const std::vector<int> counts = particles_per_shape(fluid);
+        if (fluid.layout == Layout::file && fluid.file.empty())
+            fail(dotted(key, "file"), toml_value(fluid.file), "layout = \"file\" needs the file to read the particles from");
+        if (fluid.layout == Layout::hydrostatic || fluid.layout == Layout::file) return;
+        const std::vector<int> counts = particles_per_shape(fluid.region, fluid.particles);
         for (std::size_t s = 0; s < counts.size(); ++s)
             if (counts[s] == 0)
                 fail(dotted(key, "particles"), std::to_string(fluid.particles),
                      "too few: shape " + shape_key(f, s) + " gets none when the particles are shared by area");
-        if (fluid.layout == Layout::lattice) return {lattice_layout(fluid, key, where_), {}};
-        return {};
     }
 
     std::string shape_name(std::size_t f, std::size_t s) const {
@@ -302,28 +233,7 @@ void list_keys(std::vector<SceneKey>& keys, std::string_view prefix, const Def& 
 
 }  // namespace
 
-ScenePlan validate_scene(const SceneDef& scene, const KeyLocator& where) { return Checker(scene, where).run(); }
-
-std::vector<int> particles_per_shape(const FluidDef& fluid) {
-    const double total = fluid.area();
-    std::vector<int> counts(fluid.region.size(), 0);
-    std::vector<double> remainder(fluid.region.size(), 0.0);
-    int given = 0;
-    for (std::size_t s = 0; s < fluid.region.size(); ++s) {
-        // The area's share first: particles × area could overflow where the share cannot exceed 1.
-        const double quota = static_cast<double>(fluid.particles) * (fluid.region[s].area() / total);
-        counts[s] = static_cast<int>(std::floor(quota));
-        remainder[s] = quota - counts[s];
-        given += counts[s];
-    }
-    std::vector<std::size_t> order(fluid.region.size());
-    for (std::size_t s = 0; s < order.size(); ++s) order[s] = s;
-    std::stable_sort(order.begin(), order.end(),
-                     [&](std::size_t a, std::size_t b) { return remainder[a] > remainder[b]; });
-    for (std::size_t k = 0; given < fluid.particles && !order.empty(); ++given, k = (k + 1) % order.size())
-        counts[order[k]] += 1;
-    return counts;
-}
+void validate_scene(const SceneDef& scene, const KeyLocator& where) { Checker(scene, where).run(); }
 
 }  // namespace detail
 
@@ -394,14 +304,13 @@ void settle_resting_fluid(const SceneDef& scene, std::size_t f, Simulation& simu
     def.box = Box{{region.min.x, scene.box.min.y}, {region.max.x, scene.box.max.y}};
     def.free_surface = region.max.y < scene.box.max.y - 1e-12 * scene.box.height();
     def.solver = scene.solver;
-    const detail::StackSettling settling =
-        detail::settle_to_rest(positions, weights, targets, sags, def, scene.initial.relax_iterations);
+    const StackSettling settling = settle_to_rest(positions, weights, targets, sags, def, scene.initial.relax_iterations);
     if (!settling.warning.empty())
         add_warning(simulation.setup, "settling fluid." + std::to_string(f) + " on the floor failed at once: " +
                                           settling.warning + "; it starts as laid out");
     simulation.setup.settle_iterations += settling.iterations;
     for (std::size_t k = 0; k < members.size(); ++k) {
-        detail::keep_inside(fluid.region[0], positions[k]);
+        keep_inside(fluid.region[0], positions[k]);
         state.positions[members[k]] = positions[k];
     }
 }
@@ -447,20 +356,20 @@ void settle_relaxed_fluids(const SceneDef& scene, Simulation& simulation, std::s
         for (std::size_t i = 0; i < state.positions.size(); ++i)
             if (movable[i]) {
                 state.positions[i] = ot.diagram.cells[i].centroid;
-                detail::keep_inside(*shape_of[i], state.positions[i]);
+                keep_inside(*shape_of[i], state.positions[i]);
             }
     }
 }
 
 // Each fluid's `velocity` at its particles' final positions; a file's vx, vy where its fluid keeps the
 // default velocity.
-void set_velocities(const SceneDef& scene, const detail::ScenePlan& plan, State& state) {
+void set_velocities(const SceneDef& scene, std::span<const std::vector<Vec2>> file_velocities, State& state) {
     std::size_t first = 0;
     for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
         const FluidDef& fluid = scene.fluids[f];
         const std::size_t count = static_cast<std::size_t>(fluid.particles);
         const std::span<Vec2> velocities(state.velocities.data() + first, count);
-        const std::vector<Vec2>& from_file = plan.particles[f].velocities;
+        const std::vector<Vec2>& from_file = file_velocities[f];
         if (fluid.velocity == VelocityDef{} && !from_file.empty()) {
             std::copy(from_file.begin(), from_file.end(), velocities.begin());
         } else if (fluid.velocity != VelocityDef{}) {
@@ -505,54 +414,101 @@ StepperDef make_stepper_def(const SceneDef& scene) {
     return stepper_def_of(scene);
 }
 
+namespace {
+
+// The scene's hydrostatic stack, built and settled: its sites at rest (docs/math.md (H9)).
+struct BuiltStack {
+    detail::SceneStack scene;
+    HydrostaticStack stack;
+};
+BuiltStack settled_stack(const SceneDef& scene, const detail::KeyLocator& where, SetupReport& setup) {
+    BuiltStack built{detail::scene_stack(scene, where), {}};
+    try {
+        built.stack = hydrostatic_stack(built.scene.def);
+    } catch (const InitialStateError& e) {
+        detail::throw_at_key(e, built.scene.fluids, where);
+    }
+    try {
+        const StackSettling settling = settle_hydrostatic_stack(built.stack, scene.solver);
+        setup.settle_iterations += settling.iterations;
+        add_warning(setup, settling.warning);
+    } catch (const Error& e) {
+        throw Error(where("") + ": " + e.what());
+    }
+    return built;
+}
+
+std::size_t layer_of_fluid(const detail::SceneStack& stack, std::size_t fluid) {
+    for (std::size_t j = 0; j < stack.fluids.size(); ++j)
+        if (stack.fluids[j] == fluid) return j;
+    throw Error("no hydrostatic layer for fluid " + std::to_string(fluid));
+}
+
+}  // namespace
+
 Simulation make_simulation(const SceneDef& scene) {
-    const std::string where = "scene " + scene.name;
-    detail::ScenePlan plan = detail::validate_scene(scene, [&](std::string_view) { return where; });
+    const std::string where_text = "scene " + scene.name;
+    const detail::KeyLocator where = [&](std::string_view) { return where_text; };
+    detail::validate_scene(scene, where);
     std::mt19937_64 random(scene.simulation.seed);
     Simulation simulation;
     State& state = simulation.state;
     simulation.stepper = stepper_def_of(scene);
     auto start = Clock::now();
-    if (plan.stack) {
-        const detail::StackSettling settling = detail::settle_hydrostatic_stack(scene, *plan.stack);
-        simulation.setup.settle_iterations += settling.iterations;
-        add_warning(simulation.setup, settling.warning);
+    const bool any_hydrostatic = std::any_of(scene.fluids.begin(), scene.fluids.end(),
+                                             [](const FluidDef& f) { return f.layout == Layout::hydrostatic; });
+    std::optional<BuiltStack> built;
+    if (any_hydrostatic) {
+        built = settled_stack(scene, where, simulation.setup);
         simulation.setup.settle_ms = milliseconds_since(start);
         start = Clock::now();
     }
     // The stack's weights are the warm start when they are the weights of the whole scene: every fluid
     // hydrostatic and the stack resting in the scene's own box (no gate).
-    const bool stack_weights = plan.stack && plan.stack->box == scene.box &&
-                               plan.stack->weights.size() == plan.stack->positions.size() &&
+    const bool stack_weights = built && built->stack.box == scene.box &&
+                               built->stack.weights.size() == built->stack.positions.size() &&
                                std::all_of(scene.fluids.begin(), scene.fluids.end(),
                                            [](const FluidDef& f) { return f.layout == Layout::hydrostatic; });
     std::vector<const Shape*> shape_of;  // relaxed particles: the shape they were placed in
+    std::vector<std::vector<Vec2>> file_velocities(scene.fluids.size());
+    std::vector<int> layer_of_particle;  // the hydrostatic layer of each particle, or no_layer
     for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
         const FluidDef& fluid = scene.fluids[f];
         std::vector<Vec2> positions;
+        int layer = no_layer;
         switch (fluid.layout) {
-            case Layout::hydrostatic: positions = detail::hydrostatic_layout(*plan.stack, f); break;
-            case Layout::lattice:
-            case Layout::file: positions = plan.particles[f].positions; break;
+            case Layout::hydrostatic:
+                layer = static_cast<int>(layer_of_fluid(built->scene, f));
+                positions = built->stack.layer_positions(static_cast<std::size_t>(layer));
+                break;
+            case Layout::lattice: positions = lattice_layout(fluid.region, fluid.particles, fluid.lattice, f); break;
+            case Layout::file: {
+                detail::FileParticles particles = detail::file_layout(scene, f, where);
+                positions = std::move(particles.positions);
+                file_velocities[f] = std::move(particles.velocities);
+                break;
+            }
             case Layout::relaxed: {
-                positions = detail::relaxed_layout(scene, fluid, random);
-                const std::vector<int> counts = detail::particles_per_shape(fluid);
+                positions = relaxed_layout(fluid.region, fluid.particles, scene.initial.relax_iterations,
+                                           scene.solver.backend, random);
+                const std::vector<int> counts = particles_per_shape(fluid.region, fluid.particles);
                 for (std::size_t s = 0; s < counts.size(); ++s) shape_of.insert(shape_of.end(), counts[s], &fluid.region[s]);
                 break;
             }
         }
         // The target areas (stepper_def_of) follow the particle counts: every layout must make exactly those.
         if (positions.size() != static_cast<std::size_t>(fluid.particles))
-            throw Error("scene " + scene.name + ": the layout of fluid " + std::to_string(f) + " made " +
+            throw Error(where_text + ": the layout of fluid " + std::to_string(f) + " made " +
                         std::to_string(positions.size()) + " positions for " + std::to_string(fluid.particles) +
                         " particles");
         if (fluid.layout != Layout::relaxed) shape_of.insert(shape_of.end(), positions.size(), nullptr);
         if (stack_weights) {
-            const std::vector<double> weights = detail::hydrostatic_weights(*plan.stack, f);
+            const std::vector<double> weights = built->stack.layer_weights(static_cast<std::size_t>(layer));
             state.weights.insert(state.weights.end(), weights.begin(), weights.end());
         }
         state.positions.insert(state.positions.end(), positions.begin(), positions.end());
         state.fluid.insert(state.fluid.end(), positions.size(), static_cast<int>(f));
+        layer_of_particle.insert(layer_of_particle.end(), positions.size(), layer);
     }
     simulation.setup.layout_ms = milliseconds_since(start);
 
@@ -560,13 +516,16 @@ Simulation make_simulation(const SceneDef& scene) {
     state.velocities.assign(state.positions.size(), Vec2{});
     settle_relaxed_fluids(scene, simulation, shape_of);
     simulation.setup.settle_ms += milliseconds_since(start);
-    if (scene.initial.perturbation_amplitude != 0.0) {
-        if (scene.initial.perturbation_shape == PerturbationShape::interface)
-            detail::apply_interface_perturbation(scene, *plan.stack, state.fluid, state.positions);
+    const InitialDef& initial = scene.initial;
+    if (initial.perturbation_amplitude != 0.0) {
+        if (initial.perturbation_shape == PerturbationShape::interface)
+            apply_interface_perturbation(built->stack, initial.perturbation_amplitude, initial.perturbation_wavenumber,
+                                         layer_of_particle, state.positions);
         else
-            detail::apply_perturbation(scene, state.positions);
+            apply_sine_perturbation(scene.box, initial.perturbation_amplitude, initial.perturbation_wavenumber,
+                                    state.positions);
     }
-    set_velocities(scene, plan, state);
+    set_velocities(scene, file_velocities, state);
     return simulation;
 }
 

@@ -1,5 +1,5 @@
 // The umbrella header of otfluid::core, the numerical layers in order:
-//   geometry -> power diagram -> OT solver -> stepper
+//   geometry -> power diagram -> OT solver -> stepper, and the initial states they start from
 // (for scenes, files and pictures as well, include <otfluid/otfluid.hpp> and link otfluid::otfluid).
 #pragma once
 
@@ -13,3 +13,4 @@
 #include "otfluid/ot_solver.hpp"
 #include "otfluid/stepper.hpp"
 #include "otfluid/diagnostics.hpp"
+#include "otfluid/initial_state.hpp"

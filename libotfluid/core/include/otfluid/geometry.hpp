@@ -1,11 +1,16 @@
 // Plane geometry in closed form: small value types (Vec2, Box) and the exact integrals of convex
 // polygons and of a convex polygon intersected with a disk (straight edges and true circular arcs).
-// Formulas and their derivation: docs/math.md, section "Geometry".
+// Formulas and their derivation: docs/math.md, section "Geometry". Shape is a scene's region piece (a
+// disk or a rectangle), which the initial-state layouts fill (otfluid/initial_state.hpp).
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <span>
+#include <string_view>
 #include <vector>
+
+#include "otfluid/names.hpp"
 
 namespace otfluid {
 
@@ -41,6 +46,30 @@ struct Box {
     constexpr bool contains(Vec2 p) const { return p.x >= min.x && p.x <= max.x && p.y >= min.y && p.y <= max.y; }
     friend constexpr bool operator==(const Box&, const Box&) = default;
 };
+
+// One piece of a fluid's region: a disk or an axis-aligned rectangle.
+struct Shape {
+    enum class Kind { disk, rectangle };
+    Kind kind = Kind::disk;
+    Vec2 centre{0.5, 0.5};   // disk
+    double radius = 0.1;     // disk
+    Box rectangle;           // rectangle: its keys are min and max
+
+    double area() const;
+    bool contains(Vec2 p) const;  // closed: the boundary belongs to the shape
+    Box bounds() const;
+
+    // Compares the fields the kind uses (a rectangle's centre and radius are ignored, and so on).
+    friend bool operator==(const Shape& a, const Shape& b);
+};
+inline constexpr std::array<EnumName<Shape::Kind>, 2> shape_kind_names{
+    {{Shape::Kind::disk, "disk"}, {Shape::Kind::rectangle, "rectangle"}}};
+constexpr std::span<const EnumName<Shape::Kind>> names_of(Shape::Kind) { return shape_kind_names; }
+constexpr std::string_view kind_of(Shape::Kind) { return "shape"; }
+
+// Moves a point that lies outside the shape onto its boundary (the nearest point of a rectangle, radially
+// for a disk, just inside).
+void keep_inside(const Shape& shape, Vec2& p);
 
 // The integrals of a region C that otfluid needs: |C|, the first moment ∫_C x dx (so the centroid is
 // first_moment / area), and the second moment ∫_C |x − p|² dx about a point p stated by the function.

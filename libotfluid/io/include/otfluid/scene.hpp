@@ -11,6 +11,8 @@
 #include <string_view>
 #include <vector>
 
+#include "otfluid/geometry.hpp"
+#include "otfluid/initial_state.hpp"
 #include "otfluid/names.hpp"
 #include "otfluid/stepper.hpp"
 
@@ -39,25 +41,6 @@ struct SceneLimits {
 // also used by `otfluid-run solve --box`.
 std::string box_limit_violation(const Box& box);
 
-struct Shape {
-    enum class Kind { disk, rectangle };
-    Kind kind = Kind::disk;
-    Vec2 centre{0.5, 0.5};   // disk
-    double radius = 0.1;     // disk
-    Box rectangle;           // rectangle: its keys are min and max
-
-    double area() const;
-    bool contains(Vec2 p) const;  // closed: the boundary belongs to the shape
-    Box bounds() const;
-
-    // Compares the fields the kind uses (a rectangle's centre and radius are ignored, and so on).
-    friend bool operator==(const Shape& a, const Shape& b);
-};
-inline constexpr std::array<EnumName<Shape::Kind>, 2> shape_kind_names{
-    {{Shape::Kind::disk, "disk"}, {Shape::Kind::rectangle, "rectangle"}}};
-constexpr std::span<const EnumName<Shape::Kind>> names_of(Shape::Kind) { return shape_kind_names; }
-constexpr std::string_view kind_of(Shape::Kind) { return "shape"; }
-
 enum class Layout {
     relaxed,      // random points spread evenly by a few centroid iterations inside the region
     hydrostatic,  // layers stacked on the floor at their discrete hydrostatic equilibrium (docs/math.md, (H1)-(H9))
@@ -80,16 +63,6 @@ struct VelocityDef {
 
     friend bool operator==(const VelocityDef&, const VelocityDef&) = default;
 };
-
-// The lattice of the hydrostatic and lattice layouts (docs/scenes.md, "Layouts").
-enum class LatticeKind {
-    hexagonal,  // staggered rows, settled to the discrete equilibrium: a stable rest state
-    square,     // the closed form of docs/math.md (H1)-(H7): exact, but a saddle (noise grows e-fold in ~7 steps)
-};
-inline constexpr std::array<EnumName<LatticeKind>, 2> lattice_kind_names{
-    {{LatticeKind::hexagonal, "hexagonal"}, {LatticeKind::square, "square"}}};
-constexpr std::span<const EnumName<LatticeKind>> names_of(LatticeKind) { return lattice_kind_names; }
-constexpr std::string_view kind_of(LatticeKind) { return "lattice"; }
 
 // [[fluid]]
 struct FluidDef {
