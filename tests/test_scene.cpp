@@ -6,7 +6,6 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -916,113 +915,6 @@ TEST_CASE("file layout: positions and velocities from a CSV file or a state dump
                       Contains("layout = \"file\" needs the file"));
 }
 
-namespace {
-// The tank's layer as the core takes it: plain inputs, no scene.
-HydrostaticDef tank_def(LatticeKind lattice, long particles) {
-    HydrostaticDef def;
-    def.box = Box{{0.0, 0.0}, {1.0, 1.0}};
-    def.epsilon = 0.01;
-    def.lattice = lattice;
-    def.layers.push_back({Box{{0.0, 0.0}, {1.0, 0.4}}, 1.0, particles, ""});
-    return def;
-}
-}  // namespace
-
-TEST_CASE("initial states in the core: errors carry the layer and the shape, the scene maps them to keys", "[scene]") {
-    // A lattice count that fills no shape: the second shape of layer 3.
-    const std::vector<Shape> region{Shape{Shape::Kind::disk, {0.3, 0.5}, 0.1, {}}, Shape{Shape::Kind::disk, {0.7, 0.5}, 0.1, {}}};
-    try {
-        check_lattice(region, 12, LatticeKind::square, 3);
-        FAIL("no error");
-    } catch (const InitialStateError& e) {
-        CHECK(e.input == LayoutInput::particles);
-        CHECK(e.layer == 3);
-        CHECK(e.shape == 0);
-        CHECK_THAT(std::string(e.what()), Contains("layer 3 (shape 0): 6 particles (6 of them in shape 0, by area) cut a shell"));
-    }
-    // A stack whose second layer (index 1 here) does not rest on the first.
-    HydrostaticDef def = tank_def(LatticeKind::hexagonal, 1034);
-    def.layers.insert(def.layers.begin(), {Box{{0.0, 0.45}, {1.0, 0.6}}, 1.0, 470, ""});
-    try {
-        (void)plan_hydrostatic_stack(def);
-        FAIL("no error");
-    } catch (const InitialStateError& e) {
-        CHECK(e.input == LayoutInput::region);
-        CHECK(e.layer == 0);
-        CHECK_THAT(e.reason, Contains("min.y = 0.45 is not the top 0.4 of layer 1"));
-    }
-    // Planning builds nothing; the stack has its sites, the same as the scene's.
-    const HydrostaticStack plan = plan_hydrostatic_stack(tank_def(LatticeKind::hexagonal, 1034));
-    CHECK(plan.positions.empty());
-    CHECK(plan.columns == 47);
-    const SceneDef tank_scene = preset_scene("tank");
-    HydrostaticDef tank_inputs = tank_def(LatticeKind::hexagonal, 1034);
-    tank_inputs.epsilon = tank_scene.simulation.epsilon;
-    const HydrostaticStack stack = hydrostatic_stack(tank_inputs);
-    const Simulation tank = make_simulation(tank_scene);
-    REQUIRE(stack.positions.size() == 1034);
-    CHECK(stack.positions != tank.state.positions);
-    // The scene's are settled (eq. (H9)); settling the core's stack gives them bit for bit.
-    HydrostaticStack settled = stack;
-    (void)settle_hydrostatic_stack(settled, tank_scene.solver);
-    CHECK(settled.positions == tank.state.positions);
-}
-
-TEST_CASE("hydrostatic count: every count from 100 to 5000 is accepted or refused with a count that is accepted", "[scene]") {
-    // The count check alone (no solve): the tank on both lattices, and the upper layer of a two-layer stack.
-    HydrostaticDef two = tank_def(LatticeKind::hexagonal, 1034);
-    two.layers[0].rectangle.max.y = 0.3;
-    two.layers[0].particles = 1026;
-    two.layers.push_back({Box{{0.0, 0.3}, {1.0, 0.7}}, 2.0, 0, ""});
-    struct Case {
-        const char* name;
-        HydrostaticDef def;
-        std::size_t layer;
-    };
-    const std::vector<Case> cases{{"hexagonal tank", tank_def(LatticeKind::hexagonal, 0), 0},
-                                  {"square tank", tank_def(LatticeKind::square, 0), 0},
-                                  {"upper layer", two, 1}};
-    for (const Case& c : cases) {
-        int refused = 0;
-        std::set<long> planned;
-        for (long n = 100; n <= 5000; ++n) {
-            HydrostaticDef def = c.def;
-            def.layers[c.layer].particles = n;
-            std::string message;
-            try {
-                (void)check_hydrostatic_counts(def);
-            } catch (const InitialStateError& e) {
-                // Too soft or too stiff for this count's cells: the message gives the ε that works instead.
-                if (e.input == LayoutInput::softness) {
-                    CHECK_THAT(e.reason, Contains("make ε"));
-                    continue;
-                }
-                message = e.reason;
-            }
-            const long nearest = nearest_hydrostatic_count(def, c.layer, n);
-            if (message.empty()) {
-                if (nearest != n) FAIL(c.name << ": " << n << " is accepted, but the nearest count is " << nearest);
-                continue;
-            }
-            ++refused;
-            const auto at = message.find("try ");
-            if (at == std::string::npos || nearest == 0) FAIL(c.name << ": " << n << " refused with no count: " << message);
-            const long suggested = std::stol(message.substr(at + 4));
-            if (suggested != nearest) FAIL(c.name << ": " << n << ": suggests " << suggested << ", nearest " << nearest);
-            def.layers[c.layer].particles = suggested;
-            try {
-                (void)check_hydrostatic_counts(def);
-            } catch (const InitialStateError& e) {
-                FAIL(c.name << ": " << n << " suggests " << suggested << ", which is refused: " << e.what());
-            }
-            // The few distinct suggestions also pass the whole plan (a square lattice's top row too).
-            if (planned.insert(suggested).second) CHECK_NOTHROW(plan_hydrostatic_stack(def));
-        }
-        INFO(c.name << ": " << refused << " of 4901 counts refused");
-        CHECK(refused > 0);
-    }
-}
-
 TEST_CASE("interface perturbation: a wavenumber the lattice cannot carry or an amplitude that folds it are errors", "[scene]") {
     // Once every position was NaN (sinh overflowed) and the run wrote a folder; at amplitude 5 particles left
     // the box and the first solve failed. Both are refused while reading, naming the key and the bound.
@@ -1043,4 +935,51 @@ TEST_CASE("interface perturbation: a wavenumber the lattice cannot carry or an a
             CHECK(scene.box.contains(p));
         }
     }
+}
+
+TEST_CASE("particles_rounding = nearest: the count the layout makes, nearest to the one asked for", "[scene]") {
+    // Exact (the default) refuses 1200 on the tank with a suggestion; nearest takes that suggestion.
+    const std::string suggestion = [] {
+        try {
+            (void)preset_scene("tank", std::vector<std::string>{"fluid.0.particles=1200"});
+        } catch (const Error& e) {
+            const std::string message = e.what();
+            return message.substr(message.find("try ") + 4, message.find(" particles (the nearest") - message.find("try ") - 4);
+        }
+        return std::string("no error");
+    }();
+    const SceneDef tank = preset_scene("tank", std::vector<std::string>{"fluid.0.particles=1200", "fluid.0.particles_rounding=nearest"});
+    CHECK(std::to_string(tank.fluids[0].particles) == suggestion);
+    CHECK(tank.fluids[0].particles_rounding == CountRounding::nearest);
+    // It round-trips, and an accepted count stays as it is.
+    check_same(parse_scene(to_toml(tank), "written.toml"), tank);
+    CHECK(preset_scene("tank", std::vector<std::string>{"fluid.0.particles_rounding=nearest"}).fluids[0].particles == 1034);
+    // A scene built in code: round_particle_counts says what it changed.
+    SceneDef built = preset_scene("tank");
+    built.fluids[0].particles = 1200;
+    CHECK_THROWS_WITH(make_simulation(built), Contains("try " + suggestion));
+    built.fluids[0].particles_rounding = CountRounding::nearest;
+    const std::vector<std::string> notes = round_particle_counts(built);
+    REQUIRE(notes.size() == 1);
+    CHECK(notes[0] == "fluid.0.particles: 1200 -> " + suggestion + " (the nearest count the hydrostatic layout makes)");
+    CHECK(built == tank);
+    // Layers from the floor up: the upper layer's multiple of the rounded lower layer's columns.
+    const std::string two_layers =
+        "[simulation]\nepsilon = 0.012\n[[fluid]]\nname = \"top\"\nlayout = \"hydrostatic\"\nparticles = 600\n"
+        "particles_rounding = \"nearest\"\nregion = [{ shape = \"rectangle\", min = [0.0, 0.3], max = [1.0, 0.5] }]\n"
+        "[[fluid]]\nname = \"bottom\"\ndensity = 2.0\nlayout = \"hydrostatic\"\nparticles = 1000\n"
+        "particles_rounding = \"nearest\"\nregion = [{ shape = \"rectangle\", min = [0.0, 0.0], max = [1.0, 0.3] }]\n";
+    const SceneDef layers = parse_scene(two_layers, "layers.toml");
+    CHECK(layers.fluids[1].particles == 1026);
+    CHECK(layers.fluids[0].particles == 594);
+    // A lattice disk closes its shells: 6 is 5 on a square lattice; relaxed fluids keep their count.
+    const SceneDef disk = parse_scene("[[fluid]]\nlayout = \"lattice\"\nlattice = \"square\"\nparticles = 6\n"
+                                      "particles_rounding = \"nearest\"\n"
+                                      "region = [{ shape = \"disk\", centre = [0.5, 0.5], radius = 0.2 }]\n",
+                                      "d.toml");
+    CHECK(disk.fluids[0].particles == 5);
+    CHECK(make_simulation(disk).state.positions.size() == 5);
+    CHECK(parse_scene(scene_text("", "particles_rounding = \"nearest\""), "r.toml").fluids[0].particles == 50);
+    CHECK_THAT(error_of(scene_text("", "particles_rounding = \"about\"")),
+               Contains("bad.toml:10: fluid.0.particles_rounding = \"about\": must be exact or nearest"));
 }

@@ -77,7 +77,6 @@ public:
         visit_tables(scene_, [&](std::string_view table, const auto& def) { check_table(table, def); });
         check_box();
         check_fluids();
-        check_layouts(scene_, where_);
     }
 
 private:
@@ -233,7 +232,12 @@ void list_keys(std::vector<SceneKey>& keys, std::string_view prefix, const Def& 
 
 }  // namespace
 
-void validate_scene(const SceneDef& scene, const KeyLocator& where) { Checker(scene, where).run(); }
+void validate_keys(const SceneDef& scene, const KeyLocator& where) { Checker(scene, where).run(); }
+
+void validate_scene(const SceneDef& scene, const KeyLocator& where) {
+    validate_keys(scene, where);
+    check_layouts(scene, where);
+}
 
 }  // namespace detail
 
@@ -258,6 +262,11 @@ std::vector<SceneKey> scene_keys() {
 void validate_scene(const SceneDef& scene) {
     const std::string where = "scene " + scene.name;
     detail::validate_scene(scene, [&](std::string_view) { return where; });
+}
+
+std::vector<std::string> round_particle_counts(SceneDef& scene) {
+    const std::string where = "scene " + scene.name;
+    return detail::round_particle_counts(scene, [&](std::string_view) { return where; });
 }
 
 namespace {

@@ -64,7 +64,11 @@ struct FileParticles {
 FileParticles file_layout(const SceneDef& scene, std::size_t fluid_index, const KeyLocator& where);
 
 // Every range and geometry check of docs/scenes.md; the types were checked by whoever built the scene.
+// validate_keys is all but the layouts' own checks (check_layouts), which validate_scene adds.
+void validate_keys(const SceneDef& scene, const KeyLocator& where);
 void validate_scene(const SceneDef& scene, const KeyLocator& where);
+// round_particle_counts, after validate_keys; `where` names the scene's keys in messages.
+std::vector<std::string> round_particle_counts(SceneDef& scene, const KeyLocator& where);
 
 // Why a velocity's expressions cannot be evaluated (empty, or muparser's reason), or "" when they can.
 std::string velocity_error(const VelocityDef& velocity);

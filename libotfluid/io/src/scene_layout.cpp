@@ -59,6 +59,71 @@ void check_layouts(const SceneDef& scene, const KeyLocator& where) {
     }
 }
 
+namespace {
+
+// The lattice count nearest to n (ties: the smaller) that fills the fluid's shapes, or 0 within ±10⁴.
+long nearest_lattice_count(const FluidDef& fluid, long n) {
+    const auto fills = [&](long count) {
+        if (count < 1 || count > SceneLimits::max_particles) return false;
+        const std::vector<int> counts = particles_per_shape(fluid.region, count);
+        if (std::find(counts.begin(), counts.end(), 0) != counts.end()) return false;
+        try {
+            check_lattice(fluid.region, count, fluid.lattice);
+        } catch (const InitialStateError&) {
+            return false;
+        }
+        return true;
+    };
+    for (long d = 0; d <= 10000; ++d) {
+        if (fills(n - d)) return n - d;
+        if (d > 0 && fills(n + d)) return n + d;
+    }
+    return 0;
+}
+
+}  // namespace
+
+std::vector<std::string> round_particle_counts(SceneDef& scene, const KeyLocator& where) {
+    validate_keys(scene, where);
+    std::vector<std::string> notes;
+    const auto note = [&](std::size_t f, long from, const char* layout) {
+        notes.push_back(fluid_key(f) + ".particles: " + std::to_string(from) + " -> " +
+                        std::to_string(scene.fluids[f].particles) + " (the nearest count the " + layout +
+                        " layout makes)");
+    };
+    for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
+        FluidDef& fluid = scene.fluids[f];
+        if (fluid.particles_rounding != CountRounding::nearest || fluid.layout != Layout::lattice) continue;
+        const long from = fluid.particles;
+        const long nearest = nearest_lattice_count(fluid, from);
+        if (nearest == 0 || nearest == from) continue;
+        fluid.particles = static_cast<int>(nearest);
+        note(f, from, "lattice");
+    }
+    const bool any = std::any_of(scene.fluids.begin(), scene.fluids.end(), [](const FluidDef& f) {
+        return f.layout == Layout::hydrostatic && f.particles_rounding == CountRounding::nearest;
+    });
+    if (!any) return notes;
+    // From the floor up: the columns are the lowest layer's, and each layer rests on the ones below.
+    SceneStack stack = scene_stack(scene, where);
+    std::vector<std::size_t> order(stack.fluids.size());
+    for (std::size_t j = 0; j < order.size(); ++j) order[j] = j;
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return stack.def.layers[a].rectangle.min.y < stack.def.layers[b].rectangle.min.y;
+    });
+    for (const std::size_t j : order) {
+        FluidDef& fluid = scene.fluids[stack.fluids[j]];
+        if (fluid.particles_rounding != CountRounding::nearest) continue;
+        const long from = fluid.particles;
+        const long nearest = nearest_hydrostatic_count(stack.def, j, from);
+        if (nearest == 0 || nearest == from || nearest > SceneLimits::max_particles) continue;
+        fluid.particles = static_cast<int>(nearest);
+        stack.def.layers[j].particles = nearest;
+        note(stack.fluids[j], from, "hydrostatic");
+    }
+    return notes;
+}
+
 FileParticles file_layout(const SceneDef& scene, std::size_t fluid_index, const KeyLocator& where) {
     const FluidDef& fluid = scene.fluids[fluid_index];
     const std::string fluid_name = fluid_key(fluid_index);

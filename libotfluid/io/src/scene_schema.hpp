@@ -198,6 +198,7 @@ void visit_fields(Def& d, Visitor&& v) {
     v("name", d.name, NotEmpty{});
     v("density", d.density, Positive{});
     v("particles", d.particles, ParticleCount{});
+    v("particles_rounding", d.particles_rounding, NoLimit{});
     v("layout", d.layout, NoLimit{});
     v("lattice", d.lattice, NoLimit{});
     v("velocity", d.velocity, Expressions{});

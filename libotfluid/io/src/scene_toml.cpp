@@ -575,8 +575,10 @@ SceneDef parse_scene_in(std::string_view toml_text, std::string_view source_name
         apply_override(root, parsed_overrides.back());
     }
     Reader reader(source, parsed_overrides, folder);
-    const SceneDef scene = reader.read(root);
-    detail::validate_scene(scene, [&](std::string_view key) { return reader.locate(key); });
+    SceneDef scene = reader.read(root);
+    const detail::KeyLocator where = [&](std::string_view key) { return reader.locate(key); };
+    (void)detail::round_particle_counts(scene, where);
+    detail::check_layouts(scene, where);
     return scene;
 }
 

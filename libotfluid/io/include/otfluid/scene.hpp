@@ -64,11 +64,23 @@ struct VelocityDef {
     friend bool operator==(const VelocityDef&, const VelocityDef&) = default;
 };
 
+// Whether a fluid's `particles` must make its layout as given, or is rounded to the nearest count that does
+// (docs/scenes.md, "Particle counts"): the "about N" mode of the hydrostatic and lattice layouts.
+enum class CountRounding {
+    exact,    // a count the layout cannot make is an error suggesting the nearest one that it can
+    nearest,  // reading the scene replaces the count by that nearest one (round_particle_counts)
+};
+inline constexpr std::array<EnumName<CountRounding>, 2> count_rounding_names{
+    {{CountRounding::exact, "exact"}, {CountRounding::nearest, "nearest"}}};
+constexpr std::span<const EnumName<CountRounding>> names_of(CountRounding) { return count_rounding_names; }
+constexpr std::string_view kind_of(CountRounding) { return "particle count rounding"; }
+
 // [[fluid]]
 struct FluidDef {
     std::string name = "water";
     double density = 1.0;
     int particles = 1000;
+    CountRounding particles_rounding = CountRounding::exact;
     Layout layout = Layout::relaxed;
     LatticeKind lattice = LatticeKind::hexagonal;
     VelocityDef velocity;
@@ -187,6 +199,14 @@ std::string_view preset_text(std::string_view name);  // throws otfluid::Error f
 // The leading comment of a preset's file, without the '#' marks, as one paragraph.
 std::string preset_description(std::string_view name);
 [[nodiscard]] SceneDef preset_scene(std::string_view name, std::span<const std::string> overrides = {});
+
+// Each fluid with particles_rounding = "nearest" and a hydrostatic or lattice layout gets the count nearest
+// to its `particles` that its layout makes (ties: the smaller; hydrostatic layers from the floor up, each
+// after the ones below). Returns one line per changed count ("fluid.0.particles: 1200 -> 1224 (the nearest
+// count the hydrostatic layout makes)"). parse_scene and load_scene call it, before their layout checks;
+// for a scene built in code, call it before make_simulation. Throws otfluid::Error as validate_scene does
+// for keys out of range.
+std::vector<std::string> round_particle_counts(SceneDef& scene);
 
 // The fully resolved scene as TOML, numbers in shortest round-trip form; parse_scene reads it back equal.
 std::string to_toml(const SceneDef& scene);
