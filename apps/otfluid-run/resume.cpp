@@ -73,6 +73,8 @@ otfluid::SceneDef resumed_scene(const fs::path& folder, const std::vector<std::s
     }
     if (!holds_run(folder))
         throw Error(named + " holds no run to resume (no scene.toml or no metrics.csv)");
+    // Checking the scene reads no layout file (a `layout = "file"` input may be gone): the positions
+    // come from the dump, and only a run that starts over (no dump yet) makes its layout again.
     return otfluid::load_scene(folder / run_entry::scene, overrides);
 }
 
