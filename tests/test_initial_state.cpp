@@ -121,3 +121,16 @@ TEST_CASE("hydrostatic count: every count from 100 to 5000 is accepted or refuse
     }
 }
 
+
+TEST_CASE("hydrostatic inputs out of range are errors, not hangs or NaN", "[initial_state]") {
+    HydrostaticDef flat = tank_def(LatticeKind::hexagonal, 1034);
+    flat.layers[0].rectangle.max.y = 0.0;  // no height: once a division by zero
+    CHECK_THROWS_AS(plan_hydrostatic_stack(flat), InitialStateError);
+    CHECK(nearest_hydrostatic_count(flat, 0, 1000) == 0);
+    HydrostaticDef empty = tank_def(LatticeKind::hexagonal, 0);
+    CHECK_THROWS_WITH(plan_hydrostatic_stack(empty), Contains("at least one particle"));
+    CHECK(nearest_hydrostatic_count(empty, 0, 1000) == 966);
+    HydrostaticDef soft = tank_def(LatticeKind::hexagonal, 1034);
+    soft.epsilon = 0.0;
+    CHECK_THROWS_AS(plan_hydrostatic_stack(soft), Error);
+}

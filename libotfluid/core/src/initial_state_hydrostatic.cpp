@@ -86,6 +86,18 @@ HydrostaticStack stacked_layers(const HydrostaticDef& def, const Refusals& refus
     HydrostaticStack stack;
     stack.lattice = def.lattice;
     if (def.layers.empty()) throw Error("hydrostatic layout: no layers");
+    if (!(box.width() > 0.0) || !(box.height() > 0.0) || !std::isfinite(box.area()) || !(def.epsilon > 0.0) ||
+        !std::isfinite(def.epsilon) || !std::isfinite(norm(g)))
+        throw Error("hydrostatic layout: the box must have a positive finite area, ε and g must be finite, ε positive");
+    for (std::size_t j = 0; j < def.layers.size(); ++j) {
+        const Box& r = def.layers[j].rectangle;
+        if (!(r.width() > 0.0) || !(r.height() > 0.0) || !std::isfinite(r.area()))
+            throw InitialStateError(LayoutInput::region, j, "an empty, inverted or infinite rectangle", 0);
+        if (!(def.layers[j].density > 0.0) || !std::isfinite(def.layers[j].density))
+            throw InitialStateError(LayoutInput::softness, j, "the density must be positive and finite");
+        if (def.layers[j].particles < 1)
+            throw InitialStateError(LayoutInput::particles, j, "a layer needs at least one particle");
+    }
     for (std::size_t j = 0; j < def.layers.size(); ++j) {
         if (g.x != 0.0 || !(g.y < 0.0))
             refusals.refuse(LayoutInput::gravity, j, "a hydrostatic layer needs gravity pointing straight down");
@@ -295,12 +307,14 @@ std::vector<double> HydrostaticStack::layer_weights(std::size_t layer) const {
 
 long nearest_hydrostatic_count(const HydrostaticDef& def, std::size_t layer, long requested) {
     if (layer >= def.layers.size()) throw Error("nearest_hydrostatic_count: no layer " + std::to_string(layer));
-    const long highest = 2 * requested + 10000;
+    const long highest = 2 * std::max(requested, 0L) + 10000;
     // Only whole rows can fill a layer: multiples of the shared columns above the bottom layer; for the
     // bottom one, c r for the c columns that c r itself gives (fill_rows). These, nearest first, to the check.
     HydrostaticStack stack;
+    HydrostaticDef trial = def;
+    trial.layers[layer].particles = std::max(requested, 1L);
     try {
-        stack = stacked_layers(def, Refusals(layer));
+        stack = stacked_layers(trial, Refusals(layer));
     } catch (const InitialStateError&) {
         return 0;  // the layer's region does not stack: no count helps
     }
