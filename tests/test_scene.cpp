@@ -661,8 +661,10 @@ TEST_CASE("hydrostatic layout: wrong lattices are errors that say what to change
     CHECK(single.state.positions.size() == 50);
 
     // The hexagonal lattice: whole rows of round(sqrt(n W / H · √3/2)) columns, about √3/2 of a column high.
+    // The nearest count the same check accepts, 966 and 1034 being as near (ties go to the smaller).
     CHECK_THROWS_WITH(preset_scene("tank", std::vector<std::string>{"fluid.0.particles=1000"}),
-                      Contains("1000 particles are not whole rows of 47 columns") && Contains("try 1034 particles"));
+                      Contains("1000 particles are not whole rows of 47 columns") && Contains("try 966 particles"));
+    CHECK(preset_scene("tank", std::vector<std::string>{"fluid.0.particles=966"}).fluids[0].particles == 966);
     // Layers share their columns and their lattice, and rest on one another.
     const std::string two_layers =
         "[simulation]\nepsilon = 0.012\n[[fluid]]\nname = \"bottom\"\ndensity = 2.0\nlayout = \"hydrostatic\"\n"
@@ -675,17 +677,17 @@ TEST_CASE("hydrostatic layout: wrong lattices are errors that say what to change
     CHECK_THROWS_WITH(parse_scene(two_layers, "layers.toml", std::vector<std::string>{"fluid.0.particles=1026"}),
                       Contains("fluid.1.particles: 600 particles are not whole rows of the 54 columns hydrostatic "
                                "layers share (those of fluid.0)") &&
-                          Contains("try 648 particles"));
+                          Contains("try 594 particles"));
     CHECK_THROWS_WITH(parse_scene(two_layers, "layers.toml",
-                                  std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=648",
+                                  std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=594",
                                                            "fluid.1.region.0.min=[0.0, 0.31]"}),
                       Contains("fluid.1.region.0") && Contains("is not the top 0.3 of fluid.0"));
     CHECK_THROWS_WITH(parse_scene(two_layers, "layers.toml",
-                                  std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=648",
+                                  std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=594",
                                                            "fluid.1.lattice=square"}),
                       Contains("fluid.1.lattice: hydrostatic layers share their lattice"));
     CHECK(make_simulation(parse_scene(two_layers, "layers.toml",
-                                      std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=648"}))
+                                      std::vector<std::string>{"fluid.0.particles=1026", "fluid.1.particles=594"}))
               .setup.warning.empty());
 }
 
@@ -938,25 +940,97 @@ TEST_CASE("file layout: positions and velocities from a CSV file or a state dump
     CHECK(again.state.positions == stepper.state().positions);
     CHECK(again.state.velocities == stepper.state().velocities);
 
-    // Errors name the key, the file and what is wrong.
-    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.particles=4"}),
+    // Checking a scene reads no file (so that --resume needs none): the errors come when the simulation is
+    // made, and name the key, the file and what is wrong.
+    const auto made = [&](const std::vector<std::string>& overrides) {
+        return make_simulation(load_scene(folder / "scene.toml", overrides));
+    };
+    CHECK_NOTHROW(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.particles=4"}));
+    CHECK_THROWS_WITH(made({"fluid.0.particles=4"}),
                       Contains("fluid.0.file = \"") && Contains("3 particles, but fluid.0.particles = 4: set it to 3"));
     test::write_text(folder / "outside.csv", "x,y\n0.5,1.5\n");
-    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=" + (folder / "outside.csv").string(),
-                                                                                "fluid.0.particles=1"}),
+    CHECK_THROWS_WITH(made({"fluid.0.file=" + (folder / "outside.csv").string(), "fluid.0.particles=1"}),
                       Contains("outside.csv:2: the particle at [0.5, 1.5] lies outside the box"));
     test::write_text(folder / "half.csv", "x,y,vx\n0.5,0.5,1.0\n");
-    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=" + (folder / "half.csv").string(),
-                                                                                "fluid.0.particles=1"}),
+    CHECK_THROWS_WITH(made({"fluid.0.file=" + (folder / "half.csv").string(), "fluid.0.particles=1"}),
                       Contains("both vx and vy, or neither"));
     test::write_text(folder / "no_y.csv", "x\n0.5\n");
-    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=" + (folder / "no_y.csv").string(),
-                                                                                "fluid.0.particles=1"}),
+    CHECK_THROWS_WITH(made({"fluid.0.file=" + (folder / "no_y.csv").string(), "fluid.0.particles=1"}),
                       Contains("no column \"y\""));
-    CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=missing.csv"}),
-                      Contains("--set fluid.0.file=missing.csv: fluid.0.file") && Contains("no such file"));
+    CHECK_NOTHROW(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=missing.csv"}));
+    CHECK_THROWS_WITH(made({"fluid.0.file=missing.csv"}), Contains("scene scene: fluid.0.file = \"") &&
+                                                                 Contains("missing.csv") && Contains("no such file"));
     CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.layout=relaxed"}),
                       Contains("only layout = \"file\" reads a file"));
     CHECK_THROWS_WITH(load_scene(folder / "scene.toml", std::vector<std::string>{"fluid.0.file=\"\""}),
                       Contains("layout = \"file\" needs the file"));
+}
+
+TEST_CASE("interface perturbation: a wavenumber the lattice cannot carry or an amplitude that folds it are errors", "[scene]") {
+    // Once every position was NaN (sinh overflowed) and the run wrote a folder; at amplitude 5 particles left
+    // the box and the first solve failed. Both are refused while reading, naming the key and the bound.
+    CHECK_THROWS_WITH(preset_scene("rayleigh-taylor", std::vector<std::string>{"initial.perturbation_wavenumber=1000"}),
+                      Contains("initial.perturbation_wavenumber = 1000") && Contains("at most 21"));
+    CHECK_THROWS_WITH(preset_scene("rayleigh-taylor", std::vector<std::string>{"initial.perturbation_amplitude=5.0"}),
+                      Contains("initial.perturbation_amplitude = 5.0") && Contains("too large"));
+    CHECK_THROWS_WITH(preset_scene("rayleigh-taylor", std::vector<std::string>{"initial.perturbation_amplitude=-5.0"}),
+                      Contains("too large"));
+    // The largest accepted wavenumber and an amplitude just under the bound make finite states inside the box.
+    for (const auto& overrides : {std::vector<std::string>{"initial.perturbation_wavenumber=21",
+                                                           "initial.perturbation_amplitude=0.003"},
+                                  std::vector<std::string>{"initial.perturbation_amplitude=0.075"}}) {
+        const SceneDef scene = preset_scene("rayleigh-taylor", overrides);
+        const Simulation sim = make_simulation(scene);
+        for (const Vec2 p : sim.state.positions) {
+            CHECK(std::isfinite(p.x));
+            CHECK(scene.box.contains(p));
+        }
+    }
+}
+
+TEST_CASE("particles_rounding = nearest: the count the layout makes, nearest to the one asked for", "[scene]") {
+    // Exact (the default) refuses 1200 on the tank with a suggestion; nearest takes that suggestion.
+    const std::string suggestion = [] {
+        try {
+            (void)preset_scene("tank", std::vector<std::string>{"fluid.0.particles=1200"});
+        } catch (const Error& e) {
+            const std::string message = e.what();
+            return message.substr(message.find("try ") + 4, message.find(" particles (the nearest") - message.find("try ") - 4);
+        }
+        return std::string("no error");
+    }();
+    const SceneDef tank = preset_scene("tank", std::vector<std::string>{"fluid.0.particles=1200", "fluid.0.particles_rounding=nearest"});
+    CHECK(std::to_string(tank.fluids[0].particles) == suggestion);
+    CHECK(tank.fluids[0].particles_rounding == CountRounding::nearest);
+    // It round-trips, and an accepted count stays as it is.
+    check_same(parse_scene(to_toml(tank), "written.toml"), tank);
+    CHECK(preset_scene("tank", std::vector<std::string>{"fluid.0.particles_rounding=nearest"}).fluids[0].particles == 1034);
+    // A scene built in code: round_particle_counts says what it changed.
+    SceneDef built = preset_scene("tank");
+    built.fluids[0].particles = 1200;
+    CHECK_THROWS_WITH(make_simulation(built), Contains("try " + suggestion));
+    built.fluids[0].particles_rounding = CountRounding::nearest;
+    const std::vector<std::string> notes = round_particle_counts(built);
+    REQUIRE(notes.size() == 1);
+    CHECK(notes[0] == "fluid.0.particles: 1200 -> " + suggestion + " (the nearest count the hydrostatic layout makes)");
+    CHECK(built == tank);
+    // Layers from the floor up: the upper layer's multiple of the rounded lower layer's columns.
+    const std::string two_layers =
+        "[simulation]\nepsilon = 0.012\n[[fluid]]\nname = \"top\"\nlayout = \"hydrostatic\"\nparticles = 600\n"
+        "particles_rounding = \"nearest\"\nregion = [{ shape = \"rectangle\", min = [0.0, 0.3], max = [1.0, 0.5] }]\n"
+        "[[fluid]]\nname = \"bottom\"\ndensity = 2.0\nlayout = \"hydrostatic\"\nparticles = 1000\n"
+        "particles_rounding = \"nearest\"\nregion = [{ shape = \"rectangle\", min = [0.0, 0.0], max = [1.0, 0.3] }]\n";
+    const SceneDef layers = parse_scene(two_layers, "layers.toml");
+    CHECK(layers.fluids[1].particles == 1026);
+    CHECK(layers.fluids[0].particles == 594);
+    // A lattice disk closes its shells: 6 is 5 on a square lattice; relaxed fluids keep their count.
+    const SceneDef disk = parse_scene("[[fluid]]\nlayout = \"lattice\"\nlattice = \"square\"\nparticles = 6\n"
+                                      "particles_rounding = \"nearest\"\n"
+                                      "region = [{ shape = \"disk\", centre = [0.5, 0.5], radius = 0.2 }]\n",
+                                      "d.toml");
+    CHECK(disk.fluids[0].particles == 5);
+    CHECK(make_simulation(disk).state.positions.size() == 5);
+    CHECK(parse_scene(scene_text("", "particles_rounding = \"nearest\""), "r.toml").fluids[0].particles == 50);
+    CHECK_THAT(error_of(scene_text("", "particles_rounding = \"about\"")),
+               Contains("bad.toml:10: fluid.0.particles_rounding = \"about\": must be exact or nearest"));
 }

@@ -585,7 +585,8 @@ SceneDef parse_scene_in(std::string_view toml_text, std::string_view source_name
     SceneDef scene = reader.read(root);
     const detail::KeyLocator where = [&](std::string_view key) { return reader.locate(key); };
     detail::resolve_step_count(scene, steps_given, end_time_given, where);
-    detail::validate_scene(scene, where);
+    (void)detail::round_particle_counts(scene, where);
+    detail::check_layouts(scene, where);
     return scene;
 }
 
