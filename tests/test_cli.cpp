@@ -122,6 +122,41 @@ TEST_CASE("otfluid-run solve: every site gets its target area, rows in input ord
     }
 }
 
+TEST_CASE("otfluid-run solve: its options are a scene's [solver] table, with a scene's defaults", "[cli]") {
+    const fs::path folder = scratch_folder("solve-solver-table");
+    write_sites(folder / "sites.csv", 120, 5);
+    const otfluid::SolverDef defaults;
+    const auto json_of = [&](const std::string& options, const std::string& name) {
+        const Outcome outcome = run_app(folder, "solve --sites sites.csv --fluid-volume 0.4 " + options + " --out " + name +
+                                                    ".csv --json " + name + ".json");
+        INFO(options << "\nstderr: " << outcome.err);
+        REQUIRE(outcome.code == 0);
+        return read_text(folder / (name + ".json"));
+    };
+    // No flag: a scene's default tolerance, not a solve-only one.
+    CHECK_THAT(json_of("", "default"),
+               Contains("\"tolerance\": " + otfluid::format_double(defaults.tolerance)) && Contains("\"converged\""));
+    // A flag is the key it stands for: the same solve, byte for byte.
+    json_of("--tolerance 1e-9", "flag");
+    json_of("--set solver.tolerance=1e-9", "set");
+    CHECK(read_text(folder / "flag.csv") == read_text(folder / "set.csv"));
+    // Keys that have no flag of their own reach the solver: the KMT damping and L-BFGS's memory.
+    const otfluid::CsvTable armijo = otfluid::read_csv(folder / "set.csv");
+    CHECK_THAT(json_of("--tolerance 1e-9 --set solver.line_search=kmt", "kmt"), Contains("\"converged\""));
+    const otfluid::CsvTable with_kmt = otfluid::read_csv(folder / "kmt.csv");
+    REQUIRE(with_kmt.rows.size() == armijo.rows.size());
+    for (std::size_t i = 0; i < armijo.rows.size(); ++i)
+        CHECK(std::abs(with_kmt.rows[i][3] - armijo.rows[i][3]) <= 2e-9 * armijo.rows[i][6]);
+    CHECK_THAT(json_of("--solver lbfgs --set solver.lbfgs_memory=7", "lbfgs"), Contains("\"solver\": \"lbfgs\""));
+    // A key set with --set is the one the solve uses: two diagrams cannot reach 1e-12.
+    const Outcome limited = run_app(folder, "solve --sites sites.csv --fluid-volume 0.4 --tolerance 1e-12 "
+                                            "--set solver.max_evaluations=2 --out limited.csv --json limited.json");
+    CHECK(limited.code == 1);
+    CHECK_THAT(read_text(folder / "limited.json"), Contains("\"status\": \"limit_reached\"") && Contains("\"evaluations\": 2"));
+    // Given twice, the later wins, as for scene overrides.
+    CHECK_THAT(json_of("--tolerance 1e-3 --set solver.tolerance=1e-7", "later"), Contains("\"tolerance\": 1e-07"));
+}
+
 TEST_CASE("otfluid-run solve: bad input exits 2, names the problem and writes nothing", "[cli]") {
     const fs::path folder = scratch_folder("solve-bad");
     write_sites(folder / "sites.csv", 20, 3);
@@ -145,6 +180,10 @@ TEST_CASE("otfluid-run solve: bad input exits 2, names the problem and writes no
         {"--sites .", {"is a folder"}},
         {"--sites /dev/zero", {"/dev/zero", "not a regular file"}},
         {"--sites sites.csv --backend voronoi", {"--backend", "voronoi"}},
+        {"--sites sites.csv --set solver.bogus=1", {"--set solver.bogus=1", "unknown key solver.bogus"}},
+        {"--sites sites.csv --set simulation.dt=1", {"--set simulation.dt=1", "unknown key simulation"}},
+        {"--sites sites.csv --set solver.lbfgs_memory=0", {"solver.lbfgs_memory = 0"}},
+        {"--sites sites.csv --max-evaluations 0", {"--max-evaluations 0 stands for --set solver.max_evaluations=0"}},
     };
     for (const Case& c : cases) {
         const Outcome outcome = run_app(folder, "solve " + c.arguments + " --out result.csv");

@@ -27,11 +27,10 @@ struct SolveOptions {
     std::string targets;
     std::optional<double> fluid_volume;  // set: free surface
     std::string box = "0,0,1,1";
-    std::string solver = "newton";
-    std::string backend = "cgal";
-    std::string linear_solver = "auto";
-    double tolerance = 1e-6;
-    int max_evaluations = 500;
+    // [solver] keys as overrides (--set solver.KEY=VALUE, and the flags that stand for one), read by the scene
+    // schema on SolverDef's defaults; flag_names[k] is the flag that gave solver_overrides[k], or empty.
+    std::vector<std::string> solver_overrides;
+    std::vector<std::string> flag_names;
     std::string out;                     // "-": standard output
     std::string json;                    // a JSON summary: a file, "-" for standard output, empty for none
     std::string cells;                   // the cells' polygons as VTK PolyData (.vtp); empty for none

@@ -67,6 +67,20 @@ otfluid::Box parse_box(const std::string& text) {
     return box;
 }
 
+// The [solver] table of the options: SolverDef's defaults (those of a scene), then the flags and --set in
+// the order given, read and checked by the scene schema; an error names the flag that gave the key.
+otfluid::SolverDef solver_of(const SolveOptions& options) {
+    try {
+        return otfluid::parse_solver(options.solver_overrides);
+    } catch (const Error& e) {
+        std::string message = e.what();
+        for (std::size_t k = 0; k < options.solver_overrides.size(); ++k)
+            if (!options.flag_names[k].empty() && message.find("--set " + options.solver_overrides[k]) != std::string::npos)
+                message += " (" + options.flag_names[k] + " stands for --set " + options.solver_overrides[k] + ")";
+        throw Error(message);
+    }
+}
+
 struct SolveInput {
     otfluid::OtDef def;
     std::vector<Vec2> sites;
@@ -78,15 +92,7 @@ struct SolveInput {
 SolveInput read_input(const SolveOptions& options) {
     SolveInput in;
     in.def.box = parse_box(options.box);
-    in.def.solver.method = otfluid::parse_name<otfluid::OtMethod>(options.solver);
-    in.def.solver.backend = otfluid::parse_name<otfluid::DiagramBackend>(options.backend);
-    in.def.solver.linear_solver = otfluid::parse_name<otfluid::NewtonLinearSolver>(options.linear_solver);
-    if (!(options.tolerance > 0.0) || !std::isfinite(options.tolerance))
-        throw Error("--tolerance " + number_text(options.tolerance) + ": must be a positive number");
-    in.def.solver.tolerance = options.tolerance;
-    if (options.max_evaluations < 1)
-        throw Error("--max-evaluations " + std::to_string(options.max_evaluations) + ": must be at least 1");
-    in.def.solver.max_evaluations = options.max_evaluations;
+    in.def.solver = solver_of(options);
     const double box_area = in.def.box.area();
     in.def.free_surface = options.fluid_volume.has_value();
     if (options.fluid_volume &&
@@ -200,8 +206,8 @@ std::string summary_json(const SolveOptions& options, const SolveInput& in, cons
         .string("reason", result.reason)
         .integer("sites", static_cast<long>(in.sites.size()))
         .boolean("free_surface", in.def.free_surface)
-        .string("solver", options.solver)
-        .string("backend", options.backend)
+        .string("solver", otfluid::to_string(in.def.solver.method))
+        .string("backend", otfluid::to_string(in.def.solver.backend))
         .number("tolerance", in.def.solver.tolerance)
         .integer("evaluations", result.evaluations)
         .integer("newton_steps", result.newton_steps)
@@ -250,19 +256,33 @@ CLI::App* add_solve_command(CLI::App& app, SolveOptions& o) {
         "--fluid-volume", [&o](const double& v) { o.fluid_volume = v; },
         "Free surface: the fluid's total area V (below the box area); default: the fluid fills the box");
     solve->add_option("--box", o.box, "The box X0,Y0,X1,Y1")->capture_default_str();
-    solve->add_option("--solver", o.solver, "OT method: " + otfluid::names_text<otfluid::OtMethod>())
-        ->check(CLI::IsMember(otfluid::name_list<otfluid::OtMethod>()))
-        ->capture_default_str();
-    solve->add_option("--backend", o.backend, "Power diagram backend: " + otfluid::names_text<otfluid::DiagramBackend>())
-        ->check(CLI::IsMember(otfluid::name_list<otfluid::DiagramBackend>()))
-        ->capture_default_str();
-    solve->add_option("--linear-solver", o.linear_solver,
-                      "Newton's linear solver: " + otfluid::names_text<otfluid::NewtonLinearSolver>())
-        ->check(CLI::IsMember(otfluid::name_list<otfluid::NewtonLinearSolver>()))
-        ->capture_default_str();
-    solve->add_option("--tolerance", o.tolerance, "Max relative area error of every cell (and the air)")
-        ->capture_default_str();
-    solve->add_option("--max-evaluations", o.max_evaluations, "Most power diagrams to build")->capture_default_str();
+    // The solver flags stand for [solver] keys, as the run command's do (scene_flags.hpp): values are checked
+    // by the scene schema, on the defaults a scene has.
+    const auto solver_flag = [&](const char* flag, std::string key, std::string help) {
+        solve->add_option_function<std::string>(
+                 flag,
+                 [&o, flag, key](const std::string& value) {
+                     o.flag_names.push_back(std::string(flag) + " " + value);
+                     o.solver_overrides.push_back(key + "=" + value);
+                 },
+                 help + " (" + key + ")")
+            ->type_name("VALUE");
+    };
+    solver_flag("--solver", "solver.method", "OT method: " + otfluid::names_text<otfluid::OtMethod>());
+    solver_flag("--backend", "solver.backend", "Power diagram backend: " + otfluid::names_text<otfluid::DiagramBackend>());
+    solver_flag("--linear-solver", "solver.linear_solver",
+                "Newton's linear solver: " + otfluid::names_text<otfluid::NewtonLinearSolver>());
+    solver_flag("--tolerance", "solver.tolerance", "Max relative area error of every cell (and the air); default 1e-4");
+    solver_flag("--max-evaluations", "solver.max_evaluations", "Most power diagrams to build");
+    solve->add_option_function<std::string>(
+             "--set",
+             [&o](const std::string& text) {
+                 o.flag_names.emplace_back();
+                 o.solver_overrides.push_back(text);
+             },
+             "Set a [solver] key, e.g. --set solver.line_search=kmt (repeatable; docs/scenes.md)")
+        ->type_name("solver.KEY=VALUE")
+        ->allow_extra_args(false);
     solve->add_option("--out", o.out, "Result CSV: x,y,weight,area,centroid_x,centroid_y,target_area (- for stdout)")
         ->required();
     solve->add_option("--json", o.json, "Also write a JSON summary of the solve to this file (- for stdout)");
@@ -292,7 +312,8 @@ int run_solve(const SolveOptions& options) {
     const bool terminal = ::isatty(STDERR_FILENO) == 1;
     if (terminal)
         std::cerr << "solve: " << otfluid::count_text(static_cast<long>(in.sites.size()), "site") << ", "
-                  << options.solver << " on " << options.backend << ", tolerance " << number_text(options.tolerance)
+                  << otfluid::to_string(in.def.solver.method) << " on " << otfluid::to_string(in.def.solver.backend)
+                  << ", tolerance " << number_text(in.def.solver.tolerance)
                   << " ..." << std::flush;
     const otfluid::OtResult result = otfluid::solve_ot(in.sites, in.targets, in.def, in.weights);
     if (terminal) std::cerr << "\r\033[K";

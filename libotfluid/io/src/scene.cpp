@@ -88,14 +88,8 @@ private:
         throw Error(where_(key) + ": " + std::string(key) + ": " + std::string(message));
     }
 
-    // Every key of one table against its limit (scene_schema.hpp).
     template <class Def>
-    void check_table(std::string_view prefix, const Def& def) const {
-        visit_fields(def, [&](std::string_view key, const auto& value, const auto& limit) {
-            const std::string why = violation(value, limit);
-            if (!why.empty()) fail(dotted(prefix, key), toml_value(value), why);
-        });
-    }
+    void check_table(std::string_view prefix, const Def& def) const { validate_fields(prefix, def, where_); }
 
     double tolerance() const { return 1e-12 * std::max(scene_.box.width(), scene_.box.height()); }
 

@@ -264,4 +264,16 @@ std::vector<std::string> key_names(const Def& def) {
     return names;
 }
 
+// Every key of one table against its limit; throws otfluid::Error "where: table.key = value: why". The
+// scene's checks and parse_solver (otfluid-run solve) both go through it.
+template <class Def>
+void validate_fields(std::string_view prefix, const Def& def, const KeyLocator& where) {
+    visit_fields(def, [&](std::string_view key, const auto& value, const auto& limit) {
+        const std::string why = violation(value, limit);
+        if (why.empty()) return;
+        const std::string dotted_key = dotted(prefix, key);
+        throw Error(where(dotted_key) + ": " + dotted_key + " = " + elided(toml_value(value)) + ": " + why);
+    });
+}
+
 }  // namespace otfluid::detail

@@ -335,6 +335,14 @@ public:
         return scene;
     }
 
+    // The [solver] table alone (parse_solver): no other table, and no fluid.
+    SolverDef read_solver(const toml::table& root) {
+        SolverDef solver;
+        keys(root, "", {"solver"});
+        if (const toml::table* t = table(root, "", "solver")) read_fields(*t, "solver", solver);
+        return solver;
+    }
+
     // The location of a key for the checks after reading: the key's own line, else its table's.
     std::string locate(std::string_view key) const {
         if (const Override* o = override_of(key)) return "--set " + o->text;
@@ -594,6 +602,19 @@ SceneDef parse_scene_in(std::string_view toml_text, std::string_view source_name
 
 SceneDef parse_scene(std::string_view toml_text, std::string_view source_name, std::span<const std::string> overrides) {
     return parse_scene_in(toml_text, source_name, overrides, std::filesystem::current_path());
+}
+
+SolverDef parse_solver(std::span<const std::string> overrides) {
+    toml::table root;
+    std::vector<Override> parsed_overrides;
+    for (const std::string& text : overrides) {
+        parsed_overrides.push_back(split_override(text));
+        apply_override(root, parsed_overrides.back());
+    }
+    Reader reader("solver options", parsed_overrides, std::filesystem::current_path());
+    const SolverDef solver = reader.read_solver(root);
+    detail::validate_fields("solver", solver, [&](std::string_view key) { return reader.locate(key); });
+    return solver;
 }
 
 SceneDef load_scene(const std::filesystem::path& file, std::span<const std::string> overrides) {

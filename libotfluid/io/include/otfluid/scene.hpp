@@ -193,6 +193,9 @@ void validate_scene(const SceneDef& scene);
                                    std::span<const std::string> overrides = {});
 // Reads a regular file of at most max_scene_file_bytes (otfluid/files.hpp).
 [[nodiscard]] SceneDef load_scene(const std::filesystem::path& file, std::span<const std::string> overrides = {});
+// The [solver] table alone, from "solver.key=value" overrides on its defaults, read and checked by the same
+// schema as a scene's: what `otfluid-run solve` takes. Errors name the override, as parse_scene's do.
+[[nodiscard]] SolverDef parse_solver(std::span<const std::string> overrides);
 
 // Built-in presets (the files under scenes/, compiled in): drop (default), course, dam-break,
 // two-drops, tank, rayleigh-taylor.
