@@ -75,11 +75,142 @@ void clip_to_box(LabelledPolygon& polygon, LabelledPolygon& scratch, const Box& 
     clip_half_plane(polygon, scratch, [&](Vec2 x) { return x.y - box.max.y; }, box_edge);
 }
 
+bool outside_obstacles(std::span<const Obstacle> obstacles, Vec2 a, Vec2 b, double& length, Vec2& midpoint) {
+    const double whole = norm(b - a);
+    length = whole;
+    Vec2 moment = whole * (0.5 * (a + b));
+    // The obstacles do not overlap, so their parts of the segment are disjoint and subtract one by one.
+    for (const Obstacle& o : obstacles) {
+        const SegmentPart part = segment_inside(o, a, b);
+        const double inside = part.fraction() * whole;
+        if (!(inside > 0.0)) continue;
+        length -= inside;
+        moment -= inside * (a + (0.5 * (part.t0 + part.t1)) * (b - a));
+    }
+    if (!(length > 1e-12 * whole)) return false;
+    midpoint = moment / length;
+    return true;
+}
+
+namespace {
+
+// The part of the uncut cell (polygon, cut by disk(site, radius) with air) inside one obstacle.
+struct ObstacleCut {
+    Moments moments;           // second moment about the site
+    double arc_length = 0.0;
+    Vec2 arc_normal;
+    Vec2 term;                 // (O3): ∫ (x − y) dx over the part, plus the pressure of the box pieces in it
+};
+
+bool overlaps(const Box& a, const Box& b) {
+    return a.min.x <= b.max.x && b.min.x <= a.max.x && a.min.y <= b.max.y && b.min.y <= a.max.y;
+}
+
+// The box pieces of a polygon's edges inside something: edge k's part of length `length` about `midpoint`.
+void add_box_piece(ObstacleCut& cut, const LabelledPolygon& polygon, std::size_t k, double length, Vec2 midpoint,
+                   Vec2 site, double pressure_weight) {
+    const std::size_t n = polygon.vertices.size();
+    const Vec2 e = polygon.vertices[(k + 1) % n] - polygon.vertices[k];
+    const Vec2 half = (0.5 * length / norm(e)) * e;
+    cut.term += pressure_on_piece(midpoint - half, midpoint + half, site, pressure_weight);
+}
+
+bool cut_by_obstacle(const LabelledPolygon& polygon, Vec2 site, double weight, std::optional<double> air_weight,
+                     const Obstacle& o, ObstacleCut& cut) {
+    const double pressure_weight = weight - air_weight.value_or(0.0);
+    const std::optional<double> radius =
+        air_weight ? std::optional<double>(std::sqrt(std::max(weight - *air_weight, 0.0))) : std::nullopt;
+    thread_local DiskIntersection clipped;
+    if (o.kind == Obstacle::Kind::disk) {
+        // Without air only (validate_obstacles): polygon ∩ obstacle disk, moments about its centre moved to
+        // the site, ∫|x − y|² = ∫|x − c|² + 2 (c − y)·∫(x − c) + |c − y|² |C|.
+        intersect_polygon_disk(polygon.vertices, o.centre, o.radius, clipped);
+        const Moments& m = clipped.moments;
+        if (!(m.area > 0.0)) return false;
+        const Vec2 shift = o.centre - site;
+        cut.moments = m;
+        cut.moments.second_moment = m.second_moment + 2.0 * dot(shift, m.first_moment - m.area * o.centre) +
+                                    squared_norm(shift) * m.area;
+        for (std::size_t k = 0; k < polygon.vertices.size(); ++k)
+            if (polygon.labels[k] == box_edge && clipped.edge_length[k] > 0.0)
+                add_box_piece(cut, polygon, k, clipped.edge_length[k], clipped.edge_midpoint[k], site, pressure_weight);
+    } else {
+        // polygon ∩ obstacle is convex: the polygon clipped by each side of the obstacle (inside: left of it).
+        thread_local LabelledPolygon inside, scratch;
+        inside = polygon;
+        const std::size_t sides = o.vertices.size();
+        for (std::size_t s = 0; s < sides && !inside.empty(); ++s) {
+            const Vec2 a = o.vertices[s];
+            const Vec2 e = o.vertices[(s + 1) % sides] - a;
+            clip_half_plane(inside, scratch, [&](Vec2 x) { return -cross(e, x - a); }, obstacle_edge);
+        }
+        if (inside.empty()) return false;
+        const std::size_t n = inside.vertices.size();
+        if (!radius) {
+            cut.moments = polygon_moments(inside.vertices, site);
+            if (!(cut.moments.area > 0.0)) return false;
+            for (std::size_t k = 0; k < n; ++k)
+                if (inside.labels[k] == box_edge)
+                    cut.term += pressure_on_piece(inside.vertices[k], inside.vertices[(k + 1) % n], site, pressure_weight);
+        } else {
+            intersect_polygon_disk(inside.vertices, site, *radius, clipped);
+            if (!(clipped.moments.area > 0.0)) return false;
+            cut.moments = clipped.moments;
+            cut.arc_length = clipped.arc_length;
+            cut.arc_normal = clipped.arc_normal;
+            for (std::size_t k = 0; k < n; ++k)
+                if (inside.labels[k] == box_edge && clipped.edge_length[k] > 0.0)
+                    add_box_piece(cut, inside, k, clipped.edge_length[k], clipped.edge_midpoint[k], site, pressure_weight);
+        }
+    }
+    cut.term += cut.moments.first_moment - cut.moments.area * site;
+    return true;
+}
+
+}  // namespace
+
+void subtract_obstacles(const LabelledPolygon& polygon, Vec2 site, double weight, std::optional<double> air_weight,
+                        std::span<const Obstacle> obstacles, Cell& cell, Vec2* terms) {
+    Box reach{polygon.vertices.front(), polygon.vertices.front()};
+    for (const Vec2 v : polygon.vertices) {
+        reach.min = {std::min(reach.min.x, v.x), std::min(reach.min.y, v.y)};
+        reach.max = {std::max(reach.max.x, v.x), std::max(reach.max.y, v.y)};
+    }
+    const double whole = cell.area;
+    for (std::size_t k = 0; k < obstacles.size(); ++k) {
+        if (!overlaps(reach, obstacles[k].bounds())) continue;
+        ObstacleCut cut;
+        if (!cut_by_obstacle(polygon, site, weight, air_weight, obstacles[k], cut)) continue;
+        cell.area -= cut.moments.area;
+        cell.first_moment -= cut.moments.first_moment;
+        cell.second_moment -= cut.moments.second_moment;
+        cell.arc_length -= cut.arc_length;
+        cell.arc_normal -= cut.arc_normal;
+        terms[k] = cut.term;
+    }
+    // A cell inside an obstacle up to rounding has nothing left; what is left is not negative.
+    if (!(cell.area > 1e-12 * whole)) {
+        cell.area = 0.0;
+        cell.first_moment = {};
+        cell.second_moment = 0.0;
+        cell.arc_length = 0.0;
+        cell.arc_normal = {};
+        cell.centroid = site;
+        return;
+    }
+    cell.second_moment = std::max(cell.second_moment, 0.0);
+    cell.arc_length = std::max(cell.arc_length, 0.0);
+    cell.centroid = cell.first_moment / cell.area;
+}
+
 CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight, std::optional<double> air_weight,
-                       bool keep_boundary) {
+                       bool keep_boundary, std::span<const Obstacle> obstacles) {
     CellResult result;
-    finish_cell(polygon, site, weight, air_weight, keep_boundary, result.cell,
-                [&](int label, double length, Vec2 midpoint) { result.shared.push_back({label, length, midpoint}); });
+    result.obstacle_terms.resize(obstacles.size());
+    finish_cell(
+        polygon, site, weight, air_weight, keep_boundary, result.cell,
+        [&](int label, double length, Vec2 midpoint) { result.shared.push_back({label, length, midpoint}); }, obstacles,
+        result.obstacle_terms.data());
     // A convex cell meets each neighbour along one edge, but clipping can split a bisector edge at a
     // vertex of zero length; merge by neighbour so each pair appears once (the midpoint of the merged
     // pieces is their length-weighted mean: both lie on the same bisector).
@@ -99,9 +230,12 @@ CellResult finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight,
     return result;
 }
 
-PowerDiagram assemble_diagram(std::vector<CellResult>& results, const Box& box, bool edge_midpoints) {
+PowerDiagram assemble_diagram(std::vector<CellResult>& results, const DiagramDef& def) {
+    const bool edge_midpoints = def.edge_midpoints;
     PowerDiagram diagram;
-    diagram.box_area = box.area();
+    diagram.box_area = domain_area(def.box, def.obstacles);
+    for (const CellResult& r : results)
+        diagram.obstacle_terms.insert(diagram.obstacle_terms.end(), r.obstacle_terms.begin(), r.obstacle_terms.end());
     diagram.cells.resize(results.size());
     std::size_t edge_count = 0;
     for (const CellResult& r : results) edge_count += r.shared.size();

@@ -26,7 +26,7 @@ struct OtProblem {
     PowerDiagramBuilder* builder = nullptr;
 
     std::size_t size() const { return targets.size(); }
-    double box_area() const { return def->box.area(); }
+    double box_area() const { return domain_area(def->box, def->obstacles); }   // the box minus the obstacles
     const SolverDef& solver() const { return def->solver; }
     // How the solve's diagrams are built: the box, air weight 0 with a free surface, the backend.
     DiagramDef diagram_def() const;

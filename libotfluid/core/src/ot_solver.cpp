@@ -21,6 +21,7 @@ DiagramDef OtProblem::diagram_def() const {
     d.backend = def->solver.backend;
     d.keep_boundaries = def->keep_boundaries;
     d.edge_midpoints = def->edge_midpoints;
+    d.obstacles = def->obstacles;
     if (def->free_surface) d.air_weight = 0.0;
     return d;
 }
@@ -104,7 +105,9 @@ OtProblem make_problem(std::span<const Vec2> sites, std::span<const double> targ
         total = sum;
     }
     total += compensation;
-    const double box_area = def.box.area();
+    // With obstacles the cells tile the box minus them: that area plays the box's part below.
+    if (!def.obstacles.empty()) validate_obstacles(def.obstacles, def.box, def.free_surface);
+    const double box_area = domain_area(def.box, def.obstacles);
     if (def.free_surface) {
         // An air phase thinner than 1e-12 of the box is rounding, not air (the scene layer agrees).
         if (!(total < box_area * (1.0 - 1e-12)))

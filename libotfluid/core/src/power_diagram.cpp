@@ -46,9 +46,10 @@ PowerDiagram compute_power_diagram(std::span<const Vec2> sites, std::span<const 
     validate_diagram_input(sites, weights, def.box);
     if (def.air_weight && !std::isfinite(*def.air_weight))
         throw Error("power diagram: the air weight " + number_text(*def.air_weight) + " is not finite");
+    if (!def.obstacles.empty()) validate_obstacles(def.obstacles, def.box, def.air_weight.has_value());
     if (sites.empty()) {
         PowerDiagram empty;
-        empty.box_area = def.box.area();
+        empty.box_area = domain_area(def.box, def.obstacles);
         return empty;
     }
     return def.backend == DiagramBackend::cgal ? detail::compute_power_diagram_cgal(sites, weights, def)

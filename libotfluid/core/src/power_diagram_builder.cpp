@@ -26,6 +26,7 @@ void PowerDiagramBuilder::reset(std::span<const Vec2> sites, const DiagramDef& d
     validate_diagram_input(sites, std::vector<double>(sites.size(), 0.0), def.box);
     if (def.air_weight && !std::isfinite(*def.air_weight))
         throw Error("power diagram: the air weight " + number_text(*def.air_weight) + " is not finite");
+    if (!def.obstacles.empty()) validate_obstacles(def.obstacles, def.box, def.air_weight.has_value());
     impl_->sites = sites;
     impl_->def = def;
     if (def.backend == DiagramBackend::cgal && !sites.empty()) impl_->cgal.reset(sites, def);
@@ -41,7 +42,7 @@ void PowerDiagramBuilder::build(std::span<const double> weights, PowerDiagram& o
             throw Error("power diagram: weight " + std::to_string(i) + " = " + number_text(weights[i]) + " is not finite");
     if (sites.empty()) {
         out = PowerDiagram{};
-        out.box_area = impl_->def.box.area();
+        out.box_area = domain_area(impl_->def.box, impl_->def.obstacles);
     } else if (impl_->def.backend == DiagramBackend::cgal) {
         impl_->cgal.build(weights, out);
     } else {

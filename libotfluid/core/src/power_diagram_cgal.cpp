@@ -85,7 +85,7 @@ struct CgalDiagramBuilder::Impl {
     void list_links(const RegularTriangulation& triangulation);
     Vec2 circumcentre(int a, int b, int c) const;
     bool dual_polygon(int r, LabelledPolygon& polygon) const;
-    void cell_of(int r, Cell& cell, LabelledPolygon& polygon, LabelledPolygon& scratch);
+    void cell_of(int r, Cell& cell, Vec2* obstacle_terms, LabelledPolygon& polygon, LabelledPolygon& scratch);
 };
 
 void CgalDiagramBuilder::Impl::reset(std::span<const Vec2> s, const DiagramDef& d) {
@@ -208,7 +208,8 @@ bool CgalDiagramBuilder::Impl::dual_polygon(int r, LabelledPolygon& polygon) con
 }
 
 // The cell of the site at rank r into `cell`, its shared-edge lengths into row r of shared_length.
-void CgalDiagramBuilder::Impl::cell_of(int r, Cell& cell, LabelledPolygon& polygon, LabelledPolygon& scratch) {
+void CgalDiagramBuilder::Impl::cell_of(int r, Cell& cell, Vec2* obstacle_terms, LabelledPolygon& polygon,
+                                       LabelledPolygon& scratch) {
     const std::size_t row = static_cast<std::size_t>(r);
     const Vec2 site = ranked_site[row];
     const double weight = ranked_weight[row];
@@ -226,7 +227,7 @@ void CgalDiagramBuilder::Impl::cell_of(int r, Cell& cell, LabelledPolygon& polyg
                              ranked_weight[static_cast<std::size_t>(link.rank_j)], link.j);
         }
     }
-    finish_cell(polygon, site, weight, def.air_weight, def.keep_boundaries, cell, [&](int j, double length, Vec2 midpoint) {
+    const auto shared = [&](int j, double length, Vec2 midpoint) {
         // j is a neighbour: the clipping and the dual only meet neighbours.
         int k = row_start[row];
         while (links[static_cast<std::size_t>(k)].j != j) ++k;
@@ -239,7 +240,8 @@ void CgalDiagramBuilder::Impl::cell_of(int r, Cell& cell, LabelledPolygon& polyg
         } else {
             slot += length;
         }
-    });
+    };
+    finish_cell(polygon, site, weight, def.air_weight, def.keep_boundaries, cell, shared, def.obstacles, obstacle_terms);
 }
 
 void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagram& out) {
@@ -266,8 +268,10 @@ void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagr
     shared_length.assign(links.size(), no_shared_edge);
     if (def.edge_midpoints) shared_midpoint.resize(links.size());
     else shared_midpoint = {};
-    out.box_area = def.box.area();
+    out.box_area = domain_area(def.box, def.obstacles);
     out.cells.resize(sites.size());
+    const std::size_t obstacle_count = def.obstacles.size();
+    out.obstacle_terms.resize(sites.size() * obstacle_count);
 
 #pragma omp parallel if (n >= parallel_min_cells)
     {
@@ -284,7 +288,7 @@ void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagr
                 __builtin_prefetch(ahead, 1);
                 __builtin_prefetch(ahead + sizeof(Cell) - 1, 1);
             }
-            cell_of(r, out.cells[i], polygon, scratch);
+            cell_of(r, out.cells[i], obstacle_count > 0 ? &out.obstacle_terms[i * obstacle_count] : nullptr, polygon, scratch);
         }
     }
 

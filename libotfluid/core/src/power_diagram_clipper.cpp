@@ -18,10 +18,10 @@ PowerDiagram compute_power_diagram_clipper(std::span<const Vec2> sites, std::spa
             reset_to_box(polygon, def.box);
             for (int j = 0; j < n && !polygon.empty(); ++j)
                 if (j != i) clip_by_bisector(polygon, scratch, sites[i], weights[i], sites[j], weights[j], j);
-            results[i] = finish_cell(polygon, sites[i], weights[i], def.air_weight, def.keep_boundaries);
+            results[i] = finish_cell(polygon, sites[i], weights[i], def.air_weight, def.keep_boundaries, def.obstacles);
         }
     }
-    return assemble_diagram(results, def.box, def.edge_midpoints);
+    return assemble_diagram(results, def);
 }
 
 }  // namespace otfluid::detail

@@ -9,6 +9,7 @@
 #include "otfluid/names.hpp"
 #include "otfluid/threads.hpp"
 #include "otfluid/geometry.hpp"
+#include "otfluid/obstacles.hpp"
 #include "otfluid/power_diagram.hpp"
 #include "otfluid/ot_solver.hpp"
 #include "otfluid/stepper.hpp"

@@ -93,6 +93,7 @@ struct OtDef {
     bool free_surface = false;            // true: the fluid does not fill the box; air weight fixed at 0
     bool keep_boundaries = false;         // store cell boundaries in the returned diagram (for pictures)
     bool edge_midpoints = false;          // fill the diagrams' edge midpoints (what predict_weights needs)
+    std::vector<Obstacle> obstacles;      // the fluid domain is the box minus these (otfluid/obstacles.hpp)
     SolverDef solver;
 };
 

@@ -13,6 +13,7 @@
 
 #include "otfluid/geometry.hpp"
 #include "otfluid/names.hpp"
+#include "otfluid/obstacles.hpp"
 
 namespace otfluid {
 
@@ -24,7 +25,8 @@ constexpr std::string_view kind_of(DiagramBackend) { return "diagram backend"; }
 
 // The piece of a cell's boundary that starts at `start` and runs to the next vertex counter-clockwise.
 // `neighbour` >= 0 is the site across that straight edge; box_edge is the box; arc_edge is an arc of the
-// cell's own disk (centred at its site).
+// cell's own disk (centred at its site). A cell cut by an obstacle keeps the boundary it has before the cut
+// (its area, moments and shared edges are those after it).
 inline constexpr int box_edge = -1;
 inline constexpr int arc_edge = -2;
 struct CellVertex {
@@ -58,6 +60,7 @@ struct DiagramDef {
     DiagramBackend backend = DiagramBackend::cgal;
     bool keep_boundaries = true;          // false: skip storing boundaries (the solver's inner loop)
     bool edge_midpoints = false;          // fill PowerDiagram::edge_midpoints (the weight predictor needs them)
+    std::vector<Obstacle> obstacles;      // cells are clipped to the box minus these (docs/math.md, (O1)-(O3))
 };
 
 struct PowerDiagram {
@@ -65,7 +68,9 @@ struct PowerDiagram {
     std::vector<SharedEdge> edges;        // sorted by (i, j), each pair once
     std::vector<Vec2> edge_midpoints;     // aligned with edges, only with DiagramDef::edge_midpoints (G8): kept
                                           // apart so that solves without the predictor pay nothing for them
-    double box_area = 0.0;
+    double box_area = 0.0;                // the fluid domain's: the box minus the obstacles
+    std::vector<Vec2> obstacle_terms;     // with obstacles only: cell i, obstacle k at [i · obstacles + k], the
+                                          // force term of (O3) (otfluid/probes.hpp sums them into forces)
 
     double fluid_area() const;            // Σ |C_i|, summed in index order
     double air_area() const { return box_area - fluid_area(); }

@@ -48,6 +48,7 @@ struct StepperDef {
     double max_cfl = 0.0;                 // > 0: largest move per (sub-)step in cell sizes sqrt(λ_i) (S5); 0: none
     WarmStart warm_start = WarmStart::predicted;
     SolverDef solver;                     // how every OT solve is done
+    std::vector<Obstacle> obstacles;      // fixed, inside the box: the fluid domain is the box minus these
 };
 
 // The most sub-steps a step is split into: a blown-up velocity must not make a step take forever.
@@ -61,6 +62,7 @@ inline OtDef ot_def(const StepperDef& def, bool keep_boundaries = false) {
     ot.keep_boundaries = keep_boundaries;
     ot.edge_midpoints = def.warm_start == WarmStart::predicted;   // the next step's predictor reads them
     ot.solver = def.solver;
+    ot.obstacles = def.obstacles;
     return ot;
 }
 
@@ -336,6 +338,13 @@ private:
                 report.status = StepStatus::left_box;
                 report.message = "particle " + std::to_string(i) +
                                  " moved more than a box size in one step (the time step is too large)";
+                return false;
+            }
+            if (!def_.obstacles.empty() &&
+                !keep_out_of_obstacles(def_.obstacles, def_.box, def_.restitution, positions[i], velocities[i])) {
+                report.status = StepStatus::left_box;
+                report.message = "particle " + std::to_string(i) + " is still inside an obstacle after its wall rule "
+                                 "(it moved too far in one step: the time step is too large)";
                 return false;
             }
         }
