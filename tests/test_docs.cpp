@@ -38,6 +38,8 @@ std::map<std::string, std::string> documented_keys() {
             if (heading == "Top level") prefix = "";
             else if (heading == "`[[fluid]]` — one table per fluid (at least one)") prefix = "fluid.N.";
             else if (heading.starts_with("Shapes")) prefix = "fluid.N.region.M.";
+            else if (heading.starts_with("`[[obstacle]]`")) prefix = "obstacle.N.";
+            else if (heading.starts_with("`[[probe]]`")) prefix = "probe.N.";
             else if (heading.starts_with("`[")) prefix = heading.substr(2, heading.find(']') - 2) + ".";
             else prefix = "?";
             continue;

@@ -64,7 +64,17 @@ double SceneDef::fluid_volume() const {
     return sum;
 }
 
-bool SceneDef::free_surface() const { return fluid_volume() < box.area() * (1.0 - 1e-12); }
+double SceneDef::domain_area() const {
+    double area = box.area();
+    for (const Shape& obstacle : obstacles) area -= obstacle.area();
+    return area;
+}
+
+bool SceneDef::free_surface() const { return fluid_volume() < domain_area() * (1.0 - 1e-12); }
+
+Obstacle obstacle_of(const Shape& shape) {
+    return shape.kind == Shape::Kind::disk ? Obstacle::disk(shape.centre, shape.radius) : Obstacle::rectangle(shape.rectangle);
+}
 
 long SceneDef::particle_count() const {
     long sum = 0;
@@ -127,7 +137,11 @@ public:
     ScenePlan run() const {
         visit_tables(scene_, [&](std::string_view table, const auto& def) { check_table(table, def); });
         check_box();
-        return check_fluids();
+        check_obstacles();
+        ScenePlan plan = check_fluids();
+        check_fluids_clear_of_obstacles();
+        check_probes();
+        return plan;
     }
 
 private:
@@ -170,10 +184,11 @@ private:
                                     too_many_particles(scene_.particle_count()));
         check_overlaps();
         const double volume = scene_.fluid_volume();
-        const double box_area = scene_.box.area();
+        const double box_area = scene_.domain_area();
         if (volume > box_area * (1.0 + 1e-12))
             fail_about("fluid", "the fluids' total area " + format_number(volume) + " exceeds the box area " +
-                                    format_number(box_area));
+                                    format_number(box_area) +
+                                    (scene_.obstacles.empty() ? std::string() : " less the obstacles'"));
         const bool any_hydrostatic = std::any_of(scene_.fluids.begin(), scene_.fluids.end(),
                                                  [](const FluidDef& f) { return f.layout == Layout::hydrostatic; });
         if (any_hydrostatic) plan.stack = hydrostatic_stack(scene_, where_);
@@ -285,6 +300,83 @@ private:
             }
     }
 
+    // [[obstacle]]: shapes inside the box (touching it is fine), no two overlapping (otfluid/obstacles.hpp).
+    static std::string obstacle_key(std::size_t k) { return "obstacle." + std::to_string(k); }
+
+    void check_obstacles() const {
+        const double t = tolerance();
+        for (std::size_t k = 0; k < scene_.obstacles.size(); ++k) {
+            const Shape& shape = scene_.obstacles[k];
+            const std::string key = obstacle_key(k);
+            check_table(key, shape);
+            if (shape.kind == Shape::Kind::rectangle &&
+                (!(shape.rectangle.width() > 0.0) || !(shape.rectangle.height() > 0.0)))
+                fail_about(key, "empty or inverted rectangle " + vec_text(shape.rectangle.min) + "–" +
+                                    vec_text(shape.rectangle.max));
+            if (const std::string why = obstacle_violation(obstacle_of(shape), scene_.box, t); !why.empty())
+                fail_about(key, "the obstacle " + shape_text(shape) + ": " + why);
+            for (std::size_t j = 0; j < k; ++j)
+                if (overlap(scene_.obstacles[j], shape))
+                    fail_about(key, "the obstacle " + shape_text(shape) + " overlaps the obstacle " +
+                                        shape_text(scene_.obstacles[j]) + " (" + obstacle_key(j) + ")");
+        }
+        if (!scene_.obstacles.empty() && !(scene_.domain_area() > 1e-9 * scene_.box.area()))
+            fail_about("obstacle", "the obstacles leave no area of the box to the fluid");
+        // The hydrostatic layout stacks its layers across the whole floor, which an obstacle would break.
+        for (std::size_t f = 0; f < scene_.fluids.size() && !scene_.obstacles.empty(); ++f)
+            if (scene_.fluids[f].layout == Layout::hydrostatic)
+                fail(dotted(fluid_key(f), "layout"), toml_value(scene_.fluids[f].layout),
+                     "the hydrostatic layout cannot be combined with [[obstacle]]; use \"relaxed\" or \"lattice\"");
+    }
+
+    // Fluids start outside the obstacles; disk obstacles need a fluid that fills the domain.
+    void check_fluids_clear_of_obstacles() const {
+        for (std::size_t k = 0; k < scene_.obstacles.size(); ++k) {
+            const Shape& obstacle = scene_.obstacles[k];
+            if (obstacle.kind == Shape::Kind::disk && scene_.free_surface())
+                fail_about(obstacle_key(k), "the obstacle " + shape_text(obstacle) +
+                                                ": disk obstacles need fluids that fill the box less the obstacles "
+                                                "(no free surface); with air, use a rectangle");
+            for (std::size_t f = 0; f < scene_.fluids.size(); ++f) {
+                for (std::size_t s = 0; s < scene_.fluids[f].region.size(); ++s)
+                    if (overlap(scene_.fluids[f].region[s], obstacle))
+                        fail_about(obstacle_key(k), "the obstacle " + shape_text(obstacle) + " overlaps " +
+                                                        shape_name(f, s) + " (" + shape_key(f, s) + ")");
+            }
+        }
+    }
+
+    // [[probe]]: points and stations inside the box and out of the obstacles, obstacles that exist, names
+    // that are distinct.
+    void check_probes() const {
+        std::vector<std::string> columns;
+        for (std::size_t k = 0; k < scene_.probes.size(); ++k) {
+            const ProbeDef& probe = scene_.probes[k];
+            const std::string key = "probe." + std::to_string(k);
+            check_table(key, probe);
+            const Box& box = scene_.box;
+            if (probe.kind == ProbeKind::pressure) {
+                if (!box.contains(probe.point))
+                    fail(dotted(key, "point"), vec_text(probe.point), "must lie inside the box");
+                for (std::size_t j = 0; j < scene_.obstacles.size(); ++j)
+                    if (obstacle_of(scene_.obstacles[j]).contains(probe.point))
+                        fail(dotted(key, "point"), vec_text(probe.point),
+                             "lies inside the obstacle " + obstacle_key(j) + ", where there is no fluid");
+            }
+            if (probe.kind == ProbeKind::height && !(probe.station >= box.min.x && probe.station <= box.max.x))
+                fail(dotted(key, "station"), format_number(probe.station),
+                     "must lie in the box's x range [" + format_number(box.min.x) + ", " + format_number(box.max.x) + "]");
+            if (probe.kind == ProbeKind::obstacle_force && static_cast<std::size_t>(probe.obstacle) >= scene_.obstacles.size())
+                fail(dotted(key, "obstacle"), std::to_string(probe.obstacle),
+                     "no such obstacle: the scene has " + count_text(static_cast<long>(scene_.obstacles.size()), "[[obstacle]]"));
+            for (const std::string& column : probe_columns(std::span<const ProbeDef>(&probe, 1))) {
+                if (std::find(columns.begin(), columns.end(), column) != columns.end())
+                    fail(dotted(key, "name"), toml_value(probe.name), "another probe already has the column " + column);
+                columns.push_back(column);
+            }
+        }
+    }
+
     const SceneDef& scene_;
     const KeyLocator& where_;
 };
@@ -342,6 +434,23 @@ std::vector<SceneKey> scene_keys() {
     Shape rectangle;
     rectangle.kind = Shape::Kind::rectangle;
     list_keys(keys, "fluid.N.region.M", rectangle, false);
+    keys.push_back({"obstacle.N.shape", "string", "", names_text<Shape::Kind>()});
+    list_keys(keys, "obstacle.N", disk, false);
+    list_keys(keys, "obstacle.N", rectangle, false);
+    keys.push_back({"probe.N.kind", "string", "", names_text<ProbeKind>()});
+    for (const ProbeKind kind : {ProbeKind::front, ProbeKind::height, ProbeKind::pressure, ProbeKind::wall_force,
+                                 ProbeKind::obstacle_force}) {
+        ProbeDef probe;
+        probe.kind = kind;
+        std::vector<SceneKey> of_kind;
+        // Only the front's direction has a default; the name is listed once.
+        list_keys(of_kind, "probe.N", probe, kind == ProbeKind::front);
+        for (SceneKey& key : of_kind) {
+            if (key.key == "probe.N.name" && kind != ProbeKind::front) continue;
+            if (key.key == "probe.N.name") key.default_value.clear();
+            keys.push_back(key);
+        }
+    }
     return keys;
 }
 
@@ -366,7 +475,8 @@ void add_warning(SetupReport& setup, const std::string& warning) {
 // A relaxed fluid that rests on the floor: one rectangle on the box's floor, gravity straight down.
 bool rests_on_floor(const SceneDef& scene, const FluidDef& fluid) {
     const Vec2 g = scene.simulation.gravity;
-    return fluid.layout == Layout::relaxed && fluid.region.size() == 1 &&
+    // The settling between gates (below) solves in the fluid's own column, which knows no obstacles.
+    return scene.obstacles.empty() && fluid.layout == Layout::relaxed && fluid.region.size() == 1 &&
            fluid.region[0].kind == Shape::Kind::rectangle && g.x == 0.0 && g.y < 0.0 &&
            std::abs(fluid.region[0].rectangle.min.y - scene.box.min.y) <= 1e-12 * scene.box.height();
 }
@@ -430,6 +540,7 @@ void settle_relaxed_fluids(const SceneDef& scene, Simulation& simulation, std::s
     def.box = simulation.stepper.box;
     def.free_surface = simulation.stepper.free_surface;
     def.solver = simulation.stepper.solver;
+    def.obstacles = simulation.stepper.obstacles;
     OtSolver solver;
     for (int iteration = 0; iteration < scene.initial.relax_iterations; ++iteration) {
         const OtResult ot = solver.solve(state.positions, simulation.stepper.target_areas, def, state.weights);
@@ -495,6 +606,7 @@ StepperDef stepper_def_of(const SceneDef& scene) {
     stepper.restitution = scene.simulation.restitution;
     stepper.max_cfl = scene.simulation.max_cfl;
     stepper.solver = scene.solver;
+    for (const Shape& shape : scene.obstacles) stepper.obstacles.push_back(obstacle_of(shape));
     return stepper;
 }
 

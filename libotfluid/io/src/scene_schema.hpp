@@ -7,6 +7,7 @@
 // A new key is one line here and one row in docs/scenes.md. Not installed.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
@@ -42,6 +43,8 @@ struct NotEmpty {};
 // checked against it too, in scene.cpp).
 struct ParticleCount {};
 struct Expressions {};  // a velocity's two components parse and evaluate (muparser)
+struct NonZero {};      // a finite vector other than [0, 0]
+struct ProbeName {};    // a metrics.csv column name: letters, digits and '_', starting with a letter
 
 inline std::string limit_text(NoLimit) { return ""; }
 inline std::string limit_text(Finite) { return "finite"; }
@@ -58,6 +61,8 @@ inline std::string limit_text(ParticleCount) {
     return "1 … " + std::to_string(SceneLimits::max_particles) + ", all fluids together";
 }
 inline std::string limit_text(Expressions) { return "numbers or expressions in x, y"; }
+inline std::string limit_text(NonZero) { return "finite, not [0, 0]"; }
+inline std::string limit_text(ProbeName) { return "letters, digits and _, from a letter"; }
 
 template <class T>
 std::string violation(const T&, NoLimit) { return {}; }
@@ -99,6 +104,17 @@ std::string violation(T v, ParticleCount) {
     return static_cast<long long>(v) > SceneLimits::max_particles ? too_many_particles(v) : "";
 }
 inline std::string violation(const VelocityDef& v, Expressions) { return velocity_error(v); }
+inline std::string violation(Vec2 v, NonZero) {
+    if (!std::isfinite(v.x) || !std::isfinite(v.y)) return "must be finite";
+    return v.x != 0.0 || v.y != 0.0 ? "" : "must not be [0, 0]";
+}
+inline std::string violation(const std::string& v, ProbeName) {
+    const auto word = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_'; };
+    const bool letter_first = !v.empty() && ((v[0] >= 'a' && v[0] <= 'z') || (v[0] >= 'A' && v[0] <= 'Z'));
+    if (!letter_first || v.size() > 64 || !std::all_of(v.begin(), v.end(), word))
+        return "must be a column name: up to 64 letters, digits and _, starting with a letter";
+    return "";
+}
 
 // ---- Values as TOML text (the writer, messages, the key list's defaults and types).
 
@@ -214,6 +230,20 @@ void visit_fields(Def& d, Visitor&& v) {
     } else {
         v("min", d.rectangle.min, Finite{});
         v("max", d.rectangle.max, Finite{});
+    }
+}
+
+// A probe's keys besides `kind`, which depend on the kind ([[probe]], otfluid/probes.hpp).
+template <class Def, class Visitor>
+    requires DefOf<Def, ProbeDef>
+void visit_fields(Def& d, Visitor&& v) {
+    v("name", d.name, ProbeName{});
+    switch (d.kind) {
+        case ProbeKind::front: v("direction", d.direction, NonZero{}); break;
+        case ProbeKind::height: v("station", d.station, Finite{}); break;
+        case ProbeKind::pressure: v("point", d.point, Finite{}); break;
+        case ProbeKind::wall_force: v("wall", d.wall, NoLimit{}); break;
+        case ProbeKind::obstacle_force: v("obstacle", d.obstacle, AtLeast{0}); break;
     }
 }
 

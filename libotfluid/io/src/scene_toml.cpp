@@ -317,7 +317,7 @@ public:
 
     SceneDef read(const toml::table& root) {
         SceneDef scene;
-        std::vector<std::string> top{"name", "fluid"};
+        std::vector<std::string> top{"name", "fluid", "obstacle", "probe"};
         detail::visit_tables(scene, [&](std::string_view name, const auto&) { top.emplace_back(name); });
         keys(root, "", top);
         read_value(root, "", "name", scene.name);
@@ -330,6 +330,8 @@ public:
         if (list == nullptr) fail("fluid", *fluids, "expected an array of [[fluid]] tables");
         for (std::size_t f = 0; f < list->size(); ++f)
             scene.fluids.push_back(read_fluid(*list->get(f), "fluid." + std::to_string(f)));
+        read_obstacles(root, scene);
+        read_probes(root, scene);
         return scene;
     }
 
@@ -548,6 +550,41 @@ private:
         return shape;
     }
 
+    // [[obstacle]]: each table one shape, with a fluid region's keys.
+    void read_obstacles(const toml::table& root, SceneDef& scene) {
+        const toml::node* node = lookup(root, "", "obstacle");
+        if (node == nullptr) return;
+        const toml::array* list = node->as_array();
+        if (list == nullptr) fail("obstacle", *node, "expected an array of [[obstacle]] tables");
+        for (std::size_t k = 0; k < list->size(); ++k)
+            scene.obstacles.push_back(read_shape(*list->get(k), "obstacle." + std::to_string(k)));
+    }
+
+    // [[probe]]: `kind` first, then the keys of that kind (all required but the front's direction).
+    void read_probes(const toml::table& root, SceneDef& scene) {
+        const toml::node* node = lookup(root, "", "probe");
+        if (node == nullptr) return;
+        const toml::array* list = node->as_array();
+        if (list == nullptr) fail("probe", *node, "expected an array of [[probe]] tables");
+        for (std::size_t k = 0; k < list->size(); ++k) {
+            const std::string key = "probe." + std::to_string(k);
+            const toml::table* t = list->get(k)->as_table();
+            if (t == nullptr) fail(key, *list->get(k), "expected a table ([[probe]])");
+            locations_[key] = where(key, t->source());
+            ProbeDef probe;
+            read_value(*t, key, "kind", probe.kind);
+            required(*t, key, "kind");
+            std::vector<std::string> allowed = detail::key_names(probe);
+            allowed.emplace_back("kind");
+            keys(*t, key, allowed);
+            detail::visit_fields(probe, [&](std::string_view name, auto& field, const auto&) {
+                if (name != "direction") required(*t, key, name);
+                read_value(*t, key, name, field);
+            });
+            scene.probes.push_back(probe);
+        }
+    }
+
     std::string source_;
     const std::vector<Override>& overrides_;
     std::filesystem::path folder_;
@@ -657,6 +694,16 @@ std::string to_toml(const SceneDef& scene) {
             out += " },\n";
         }
         out += "]\n";
+    }
+    for (const Shape& shape : scene.obstacles) {
+        out += "\n[[obstacle]]\n";
+        line("shape", toml_value(shape.kind));
+        fields(shape);
+    }
+    for (const ProbeDef& probe : scene.probes) {
+        out += "\n[[probe]]\n";
+        line("kind", toml_value(probe.kind));
+        fields(probe);
     }
     return out;
 }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "otfluid/names.hpp"
+#include "otfluid/probes.hpp"
 #include "otfluid/stepper.hpp"
 
 namespace otfluid {
@@ -175,9 +176,12 @@ struct SceneDef {
     InitialDef initial;
     OutputDef output;
     std::vector<FluidDef> fluids;
+    std::vector<Shape> obstacles;       // [[obstacle]]: fixed shapes the fluid flows around (otfluid/obstacles.hpp)
+    std::vector<ProbeDef> probes;       // [[probe]]: metrics.csv columns (otfluid/probes.hpp)
 
     double fluid_volume() const;        // Σ fluid areas
-    bool free_surface() const;          // fluid volume below the box area by more than 1e-12 relative
+    double domain_area() const;         // the box's area minus the obstacles'
+    bool free_surface() const;          // fluid volume below the domain area by more than 1e-12 relative
     long particle_count() const;
 
     friend bool operator==(const SceneDef&, const SceneDef&) = default;
@@ -206,6 +210,9 @@ void validate_scene(const SceneDef& scene);
                                    std::span<const std::string> overrides = {});
 // Reads a regular file of at most max_scene_file_bytes (otfluid/files.hpp).
 [[nodiscard]] SceneDef load_scene(const std::filesystem::path& file, std::span<const std::string> overrides = {});
+
+// An obstacle shape as the core's obstacle: a rectangle as the polygon of its corners, a disk as itself.
+Obstacle obstacle_of(const Shape& shape);
 
 // Built-in presets (the files under scenes/, compiled in): drop (default), course, dam-break,
 // two-drops, tank, rayleigh-taylor.
