@@ -75,12 +75,26 @@ void clip_to_box(LabelledPolygon& polygon, LabelledPolygon& scratch, const Box& 
     clip_half_plane(polygon, scratch, [&](Vec2 x) { return x.y - box.max.y; }, box_edge);
 }
 
+namespace {
+
+bool boxes_meet(const Box& reach, Vec2 a, Vec2 b) {
+    return !(std::max(a.x, b.x) < reach.min.x || std::min(a.x, b.x) > reach.max.x || std::max(a.y, b.y) < reach.min.y ||
+             std::min(a.y, b.y) > reach.max.y);
+}
+
+}  // namespace
+
+bool near_obstacles(std::span<const Obstacle> obstacles, Vec2 a, Vec2 b) {
+    return std::any_of(obstacles.begin(), obstacles.end(), [&](const Obstacle& o) { return boxes_meet(o.bounds(), a, b); });
+}
+
 bool outside_obstacles(std::span<const Obstacle> obstacles, Vec2 a, Vec2 b, double& length, Vec2& midpoint) {
     const double whole = norm(b - a);
     length = whole;
     Vec2 moment = whole * (0.5 * (a + b));
     // The obstacles do not overlap, so their parts of the segment are disjoint and subtract one by one.
     for (const Obstacle& o : obstacles) {
+        if (!boxes_meet(o.bounds(), a, b)) continue;
         const SegmentPart part = segment_inside(o, a, b);
         const double inside = part.fraction() * whole;
         if (!(inside > 0.0)) continue;
@@ -175,6 +189,12 @@ void subtract_obstacles(const LabelledPolygon& polygon, Vec2 site, double weight
     for (const Vec2 v : polygon.vertices) {
         reach.min = {std::min(reach.min.x, v.x), std::min(reach.min.y, v.y)};
         reach.max = {std::max(reach.max.x, v.x), std::max(reach.max.y, v.y)};
+    }
+    if (air_weight) {
+        // With air the cell lies in its disk too: most surface cells' polygons are far larger than it.
+        const double r = std::sqrt(std::max(weight - *air_weight, 0.0));
+        reach.min = {std::max(reach.min.x, site.x - r), std::max(reach.min.y, site.y - r)};
+        reach.max = {std::min(reach.max.x, site.x + r), std::min(reach.max.y, site.y + r)};
     }
     const double whole = cell.area;
     for (std::size_t k = 0; k < obstacles.size(); ++k) {

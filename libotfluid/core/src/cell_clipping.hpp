@@ -47,6 +47,9 @@ void clip_by_bisector(LabelledPolygon& polygon, LabelledPolygon& scratch, Vec2 s
 // Keeps the part of `polygon` inside the box; the new edges are labelled box_edge.
 void clip_to_box(LabelledPolygon& polygon, LabelledPolygon& scratch, const Box& box);
 
+// Whether the box of segment a–b meets the box of some obstacle.
+bool near_obstacles(std::span<const Obstacle> obstacles, Vec2 a, Vec2 b);
+
 // The parts of segment a→b outside every obstacle: their total length and length-weighted midpoint; false
 // when less than 1e-12 of it is left.
 bool outside_obstacles(std::span<const Obstacle> obstacles, Vec2 a, Vec2 b, double& length, Vec2& midpoint);
@@ -57,12 +60,12 @@ void subtract_obstacles(const LabelledPolygon& polygon, Vec2 site, double weight
                         std::span<const Obstacle> obstacles, Cell& cell, Vec2* terms);
 
 // finish_cell without obstacles. The sink gets each piece as (label, length, midpoint) or, when it takes
-// (label, start, end), as its end points (finish_cell with obstacles trims them).
+// (label, length, midpoint, p, q), with the polygon edge p→q the piece lies on (finish_cell with obstacles
+// trims it).
 template <class SharedEdgeSink>
 void finish_cell_pieces(const LabelledPolygon& polygon, Vec2 site, double weight, std::optional<double> air_weight,
                         bool keep_boundary, Cell& cell, SharedEdgeSink&& shared) {
-    constexpr bool wants_ends = std::is_invocable_v<SharedEdgeSink&, int, Vec2, Vec2> &&
-                                !std::is_invocable_v<SharedEdgeSink&, int, double, Vec2>;
+    constexpr bool wants_ends = std::is_invocable_v<SharedEdgeSink&, int, double, Vec2, Vec2, Vec2>;
     cell.area = 0.0;
     cell.first_moment = {};
     cell.second_moment = 0.0;
@@ -82,7 +85,7 @@ void finish_cell_pieces(const LabelledPolygon& polygon, Vec2 site, double weight
             const Vec2 a = polygon.vertices[k];
             const Vec2 b = polygon.vertices[(k + 1) % n];
             if (polygon.labels[k] >= 0) {
-                if constexpr (wants_ends) shared(polygon.labels[k], a, b);
+                if constexpr (wants_ends) shared(polygon.labels[k], norm(b - a), 0.5 * (a + b), a, b);
                 else shared(polygon.labels[k], norm(b - a), 0.5 * (a + b));
             }
             if (keep_boundary) cell.boundary.push_back({polygon.vertices[k], polygon.labels[k]});
@@ -99,13 +102,11 @@ void finish_cell_pieces(const LabelledPolygon& polygon, Vec2 site, double weight
         cell.arc_normal = clipped.arc_normal;
         for (std::size_t k = 0; k < n; ++k)
             if (clipped.edge_length[k] > 0.0 && polygon.labels[k] >= 0) {
-                if constexpr (wants_ends) {
-                    const Vec2 e = polygon.vertices[(k + 1) % n] - polygon.vertices[k];
-                    const Vec2 half = (0.5 * clipped.edge_length[k] / norm(e)) * e;
-                    shared(polygon.labels[k], clipped.edge_midpoint[k] - half, clipped.edge_midpoint[k] + half);
-                } else {
+                if constexpr (wants_ends)
+                    shared(polygon.labels[k], clipped.edge_length[k], clipped.edge_midpoint[k], polygon.vertices[k],
+                           polygon.vertices[(k + 1) % n]);
+                else
                     shared(polygon.labels[k], clipped.edge_length[k], clipped.edge_midpoint[k]);
-                }
             }
         if (keep_boundary)
             for (const BoundaryPiece& piece : clipped.boundary)
@@ -133,10 +134,13 @@ void finish_cell(const LabelledPolygon& polygon, Vec2 site, double weight, std::
                  Vec2* obstacle_terms = nullptr) {
     if (!obstacles.empty()) {
         for (std::size_t k = 0; k < obstacles.size(); ++k) obstacle_terms[k] = {};
-        const auto trimmed = [&](int label, Vec2 a, Vec2 b) {
-            double length = 0.0;
-            Vec2 midpoint;
-            if (outside_obstacles(obstacles, a, b, length, midpoint)) shared(label, length, midpoint);
+        const auto trimmed = [&](int label, double length, Vec2 midpoint, Vec2 p, Vec2 q) {
+            // The piece lies on p→q: an edge whose box meets no obstacle's is passed on as it is.
+            if (!near_obstacles(obstacles, p, q)) return shared(label, length, midpoint);
+            const Vec2 half = (0.5 * length / norm(q - p)) * (q - p);
+            double kept = 0.0;
+            Vec2 middle;
+            if (outside_obstacles(obstacles, midpoint - half, midpoint + half, kept, middle)) shared(label, kept, middle);
         };
         finish_cell_pieces(polygon, site, weight, air_weight, keep_boundary, cell, trimmed);
         if (cell.area > 0.0) subtract_obstacles(polygon, site, weight, air_weight, obstacles, cell, obstacle_terms);
