@@ -2,6 +2,8 @@
 // sub-step choices (S5), (S8), the warm start (S4) and the energies (S3); and Stepper's sub-step.
 #include "otfluid/stepper.hpp"
 
+#include "otfluid/obstacles.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -92,7 +94,13 @@ StepStatus keep_inside_walls(const StepperDef& def, std::span<Vec2> positions, s
             message = "particle " + std::to_string(i) + " moved more than a box size in one step (the time step is too large)";
             return StepStatus::left_box;
         }
-        // Obstacle walls: the rule for particle i goes here, after the box's.
+        // Obstacle walls: the same mirror and restitution (obstacles.hpp), after the box's.
+        if (!def.obstacles.empty() && !keep_out_of_obstacles(def.obstacles, def.box, def.restitution, p, v)) {
+            message = "particle " + std::to_string(i) +
+                      " is still inside an obstacle after its wall rule (it moved too far in one step: the time step "
+                      "is too large)";
+            return StepStatus::left_box;
+        }
     }
     return StepStatus::ok;
 }

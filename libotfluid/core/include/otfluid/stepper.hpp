@@ -72,6 +72,7 @@ struct StepperDef : DynamicsDef {
     std::vector<double> target_areas;     // per particle, absolute areas λ_i
     WarmStart warm_start = WarmStart::predicted;
     SolverDef solver;                     // how every OT solve is done
+    std::vector<Obstacle> obstacles;      // fixed, inside the box: the fluid domain is the box minus these
 };
 
 // The most sub-steps a step is split into: a blown-up velocity must not make a step take forever.
@@ -90,6 +91,7 @@ inline OtDef ot_def(const StepperDef& def, bool keep_boundaries = false) {
     ot.keep_boundaries = keep_boundaries;
     ot.edge_midpoints = def.warm_start == WarmStart::predicted;   // the next step's predictor reads them
     ot.solver = def.solver;
+    ot.obstacles = def.obstacles;
     return ot;
 }
 
@@ -195,7 +197,8 @@ void drift(double tau, std::span<const Vec2> velocities, std::span<Vec2> positio
 // still outside (it moved more than a box).
 bool reflect_at_walls(const Box& box, double restitution, Vec2& p, Vec2& v);
 // The walls for every particle: non-finite values fail with StepStatus::non_finite, a particle still outside
-// after its mirror with left_box; `message` then names the particle. Obstacle walls belong here too.
+// after its mirror with left_box, and so is one still inside an obstacle after the obstacles' wall rule
+// (keep_out_of_obstacles); `message` then names the particle.
 StepStatus keep_inside_walls(const StepperDef& def, std::span<Vec2> positions, std::span<Vec2> velocities,
                              std::string& message);
 // (S8): the largest move relative to a neighbour, max over the diagram's shared edges of

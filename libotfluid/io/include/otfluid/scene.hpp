@@ -16,6 +16,7 @@
 #include "otfluid/initial_state.hpp"
 #include "otfluid/names.hpp"
 #include "otfluid/render.hpp"
+#include "otfluid/probes.hpp"
 #include "otfluid/stepper.hpp"
 #include "otfluid/vtk.hpp"
 
@@ -162,9 +163,12 @@ struct SceneDef {
     InitialDef initial;
     OutputDef output;
     std::vector<FluidDef> fluids;
+    std::vector<Shape> obstacles;       // [[obstacle]]: fixed shapes the fluid flows around (otfluid/obstacles.hpp)
+    std::vector<ProbeDef> probes;       // [[probe]]: metrics.csv columns (otfluid/probes.hpp)
 
     double fluid_volume() const;        // Σ fluid areas
-    bool free_surface() const;          // fluid volume below the box area by more than 1e-12 relative
+    double domain_area() const;         // the box's area minus the obstacles'
+    bool free_surface() const;          // fluid volume below the domain area by more than 1e-12 relative
     long particle_count() const;
 
     friend bool operator==(const SceneDef&, const SceneDef&) = default;
@@ -196,6 +200,9 @@ void validate_scene(const SceneDef& scene);
 // The [solver] table alone, from "solver.key=value" overrides on its defaults, read and checked by the same
 // schema as a scene's: what `otfluid-run solve` takes. Errors name the override, as parse_scene's do.
 [[nodiscard]] SolverDef parse_solver(std::span<const std::string> overrides);
+
+// An obstacle shape as the core's obstacle: a rectangle as the polygon of its corners, a disk as itself.
+Obstacle obstacle_of(const Shape& shape);
 
 // Built-in presets (the files under scenes/, compiled in): drop (default), course, dam-break,
 // two-drops, tank, rayleigh-taylor.
