@@ -279,6 +279,37 @@ TEST_CASE("otfluid-run: a short run writes metrics, frames, the animation, dumps
           without_timings(read_text(out / "metrics.csv")));
 }
 
+TEST_CASE("otfluid-run: the probe tables are metrics.csv's last columns, measured on each step's state", "[cli]") {
+    const fs::path folder = scratch_folder("probes");
+    std::string scene(otfluid::preset_text("drop"));
+    scene += "\n[[probe]]\nkind = \"front\"\nname = \"right_front\"\n"
+             "\n[[probe]]\nkind = \"wall_force\"\nname = \"floor\"\nwall = \"floor\"\n";
+    write_text(folder / "probes.toml", scene);
+    const Outcome outcome = run_app(folder, "probes.toml --set fluid.0.particles=150 --steps 4 --no-frames --no-gif --quiet --out out");
+    INFO(outcome.err);
+    REQUIRE(outcome.code == 0);
+    const Metrics metrics = read_metrics(folder / "out" / "metrics.csv");
+    const std::vector<std::string> last(metrics.columns.end() - 3, metrics.columns.end());
+    CHECK(last == std::vector<std::string>{"right_front", "floor_x", "floor_y"});
+    REQUIRE(metrics.rows.size() == 5);
+    // The front of the final row is max_i (x_i + h/2) over the final dump's particles, h = sqrt(λ_i).
+    const otfluid::StateDump dump = otfluid::read_state_dump(folder / "out" / "state" / "step_00004.csv");
+    double front = -1.0;
+    for (std::size_t i = 0; i < dump.size(); ++i)
+        front = std::max(front, dump.state.positions[i].x + 0.5 * std::sqrt(dump.target_areas[i]));
+    CHECK(metrics.number(4, "right_front") == front);
+    // A falling drop does not touch the floor: no force on it.
+    for (std::size_t k = 0; k < metrics.rows.size(); ++k) {
+        CHECK(metrics.number(k, "floor_x") == 0.0);
+        CHECK(metrics.number(k, "floor_y") == 0.0);
+    }
+    // A scene without probes has none of these columns.
+    const Outcome plain = run_app(folder, small_drop + " --steps 1 --no-frames --no-gif --out plain");
+    REQUIRE(plain.code == 0);
+    const Metrics without = read_metrics(folder / "plain" / "metrics.csv");
+    CHECK(without.columns.size() + 3 == metrics.columns.size());
+}
+
 TEST_CASE("otfluid-run: dumps every N steps, frames only to the GIF", "[cli]") {
     const fs::path folder = scratch_folder("dumps");
     const Outcome outcome =

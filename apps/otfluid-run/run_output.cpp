@@ -115,6 +115,7 @@ bool MetricsRow::finite() const {
 MetricsColumns metrics_columns(const otfluid::SceneDef& scene) {
     MetricsColumns columns;
     columns.interior_air = scene.output.interior_air;
+    columns.extra = otfluid::probe_columns(scene.probes);   // [[probe]] (otfluid/probes.hpp)
     return columns;
 }
 
@@ -133,6 +134,8 @@ MetricsRow measure(const otfluid::Stepper& stepper, const otfluid::StepReport& r
     row.centre_of_mass = stepper.centre_of_mass();
     row.profile = report.profile;
     if (scene.output.interior_air) row.interior_air = measure_interior_air(stepper);
+    if (!scene.probes.empty() && ot.diagram.cells.size() == stepper.state().positions.size())
+        row.extra = otfluid::probe_values(scene.probes, stepper.def(), stepper.state(), ot);
     return row;
 }
 

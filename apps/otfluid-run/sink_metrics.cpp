@@ -21,8 +21,12 @@ public:
         for (const MetricsRow& row : point.metrics.rows) summary.count(row);
     }
 
-    // The interior air's columns read every solve's boundaries (which would otherwise build each diagram again).
-    bool needs_boundaries(long) const override { return context_.scene.output.interior_air && context_.scene.free_surface(); }
+    // The interior air's columns and the wall-force probes read every solve's boundaries (which would otherwise
+    // build each diagram again).
+    bool needs_boundaries(long) const override {
+        return (context_.scene.output.interior_air && context_.scene.free_surface()) ||
+               otfluid::probes_need_boundaries(context_.scene.probes);
+    }
 
     void write(StepOutput& out, RunSummary& summary) override {
         MetricsRow row = measure(out.stepper(), out.report(), context_.scene);
