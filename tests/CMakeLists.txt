@@ -65,4 +65,10 @@ if(TARGET otfluid-run)
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/python/check_vtk.sh" "$<TARGET_FILE:otfluid-run>"
             "${CMAKE_CURRENT_BINARY_DIR}/tmp/vtk-read-back")
   set_tests_properties(vtk_files_read_back PROPERTIES TIMEOUT 600 LABELS fast)
+
+  # docs/tutorial.md's commands, run as written (tests/docs/run_tutorial.sh).
+  add_test(NAME tutorial_commands_run_as_written
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/docs/run_tutorial.sh" "${PROJECT_SOURCE_DIR}/docs/tutorial.md"
+            "$<TARGET_FILE:otfluid-run>" "${CMAKE_CURRENT_BINARY_DIR}/tmp/tutorial")
+  set_tests_properties(tutorial_commands_run_as_written PROPERTIES TIMEOUT 600 LABELS fast)
 endif()
