@@ -14,6 +14,7 @@
 #include "otfluid/ot_solver.hpp"
 #include "otfluid/power_diagram.hpp"
 #include "otfluid/stepper.hpp"
+#include "area_jacobian_check.hpp"
 #include "support.hpp"
 
 using namespace otfluid;
@@ -168,23 +169,7 @@ TEST_CASE("with obstacles the area Jacobian and the site-move derivative match f
             std::size_t cut = 0;
             for (std::size_t i = 0; i < n; ++i) cut += diagram.cells[i].area < uncut.cells[i].area - 1e-9;
             CHECK(cut >= 8);
-            std::map<std::pair<int, int>, double> jacobian;
-            for (const JacobianEntry& e : area_jacobian(diagram, sites, weights, air)) jacobian[{e.row, e.col}] += e.value;
-            const double h = 1e-7 / static_cast<double>(n);
-            for (std::size_t j = 0; j < n; ++j) {
-                auto up = weights, down = weights;
-                up[j] += h;
-                down[j] -= h;
-                const PowerDiagram du = compute_power_diagram(sites, up, d);
-                const PowerDiagram dd = compute_power_diagram(sites, down, d);
-                for (std::size_t i = 0; i < n; ++i) {
-                    const double fd = (du.cells[i].area - dd.cells[i].area) / (2.0 * h);
-                    const auto it = jacobian.find({static_cast<int>(i), static_cast<int>(j)});
-                    const double analytic = it == jacobian.end() ? 0.0 : it->second;
-                    INFO("row " << i << ", column " << j);
-                    CHECK_THAT(fd, WithinAbs(analytic, 1e-5 * (1.0 + std::abs(analytic))));
-                }
-            }
+            test::check_area_jacobian_by_differences(diagram, sites, weights, air, d);
             test::Random random(83);
             std::vector<Vec2> moves(n);
             for (Vec2& m : moves) m = {random.uniform(-1.0, 1.0), random.uniform(-1.0, 1.0)};

@@ -11,6 +11,7 @@
 #include "otfluid/error.hpp"
 #include "otfluid/ot_solver.hpp"
 #include "otfluid/threads.hpp"
+#include "area_jacobian_check.hpp"
 #include "support.hpp"
 
 using namespace otfluid;
@@ -128,8 +129,6 @@ TEST_CASE("the area Jacobian matches finite differences of the areas", "[ot][new
             const std::size_t n = 50;
             const RandomDiagram input = random_diagram(n, 31, air);
             const auto& [sites, weights, d, diagram] = input;
-            std::map<std::pair<int, int>, double> jacobian;
-            for (const JacobianEntry& e : area_jacobian(diagram, sites, weights, air)) jacobian[{e.row, e.col}] += e.value;
             // The cases the issue names are present: cells on the box, disks cut by neighbours.
             std::size_t touching_box = 0, arc_and_neighbours = 0;
             for (const Cell& c : diagram.cells) {
@@ -142,20 +141,7 @@ TEST_CASE("the area Jacobian matches finite differences of the areas", "[ot][new
             }
             CHECK(touching_box > 0);
             if (air) CHECK(arc_and_neighbours > 0);
-            const double h = 1e-7 / static_cast<double>(n);
-            for (std::size_t j = 0; j < n; j += 3) {
-                auto up = weights, down = weights;
-                up[j] += h;
-                down[j] -= h;
-                const PowerDiagram du = compute_power_diagram(sites, up, d);
-                const PowerDiagram dd = compute_power_diagram(sites, down, d);
-                for (std::size_t i = 0; i < n; ++i) {
-                    const double fd = (du.cells[i].area - dd.cells[i].area) / (2.0 * h);
-                    const auto it = jacobian.find({static_cast<int>(i), static_cast<int>(j)});
-                    const double analytic = it == jacobian.end() ? 0.0 : it->second;
-                    CHECK_THAT(fd, Catch::Matchers::WithinAbs(analytic, 1e-5 * (1.0 + std::abs(analytic))));
-                }
-            }
+            test::check_area_jacobian_by_differences(diagram, sites, weights, air, d, 3);
         }
     }
 }

@@ -210,12 +210,7 @@ void subtract_obstacles(const LabelledPolygon& polygon, Vec2 site, double weight
     }
     // A cell inside an obstacle up to rounding has nothing left; what is left is not negative.
     if (!(cell.area > 1e-12 * whole)) {
-        cell.area = 0.0;
-        cell.first_moment = {};
-        cell.second_moment = 0.0;
-        cell.arc_length = 0.0;
-        cell.arc_normal = {};
-        cell.centroid = site;
+        empty_measures(cell, site);
         return;
     }
     cell.second_moment = std::max(cell.second_moment, 0.0);

@@ -62,16 +62,21 @@ void subtract_obstacles(const LabelledPolygon& polygon, Vec2 site, double weight
 // finish_cell without obstacles. The sink gets each piece as (label, length, midpoint) or, when it takes
 // (label, length, midpoint, p, q), with the polygon edge p→q the piece lies on (finish_cell with obstacles
 // trims it).
-template <class SharedEdgeSink>
-void finish_cell_pieces(const LabelledPolygon& polygon, Vec2 site, double weight, std::optional<double> air_weight,
-                        bool keep_boundary, Cell& cell, SharedEdgeSink&& shared) {
-    constexpr bool wants_ends = std::is_invocable_v<SharedEdgeSink&, int, double, Vec2, Vec2, Vec2>;
+// An empty cell's measures: no area, no moments, no arc, its centroid at its site (the boundary is kept).
+inline void empty_measures(Cell& cell, Vec2 site) {
     cell.area = 0.0;
     cell.first_moment = {};
     cell.second_moment = 0.0;
     cell.arc_length = 0.0;
     cell.arc_normal = {};
     cell.centroid = site;
+}
+
+template <class SharedEdgeSink>
+void finish_cell_pieces(const LabelledPolygon& polygon, Vec2 site, double weight, std::optional<double> air_weight,
+                        bool keep_boundary, Cell& cell, SharedEdgeSink&& shared) {
+    constexpr bool wants_ends = std::is_invocable_v<SharedEdgeSink&, int, double, Vec2, Vec2, Vec2>;
+    empty_measures(cell, site);
     if (keep_boundary) cell.boundary.clear();
     if (polygon.empty()) return;
     const std::size_t n = polygon.vertices.size();
