@@ -164,6 +164,29 @@ TEST_CASE("render: each fluid covers its area, edges and outline are drawn", "[r
     CHECK(count(no_edges, left) + count(no_edges, right) == 198 * 98);
 }
 
+TEST_CASE("render: obstacles are drawn over the cells, each covering its own area", "[render]") {
+    const auto diagram = two_halves();
+    const std::vector<int> fluid{0, 1};
+    otfluid::RenderDef def = def_of(200, false);
+    // A block on the left half's floor and a disk in the right half (wide_box is [0, 2] × [0, 1], 100 px per unit).
+    def.obstacles = {otfluid::Obstacle::rectangle(otfluid::Box{{0.2, 0.0}, {0.6, 0.3}}),
+                     otfluid::Obstacle::disk({1.5, 0.5}, 0.2)};
+    const auto image = otfluid::render_diagram(diagram, wide_box, two_sites, fluid, {}, def);
+    const std::uint8_t left = Palette::fluid(0, Palette::shades / 2);
+    const std::uint8_t right = Palette::fluid(1, Palette::shades / 2);
+    // The block is 40 × 30 px less its bottom row under the outline; the disk π 20² px.
+    const double block = 40.0 * 29.0;
+    const double disk = std::numbers::pi * 20.0 * 20.0;
+    CHECK_THAT(static_cast<double>(count(image, Palette::text)), WithinRel(block + disk, 0.03));
+    CHECK_THAT(static_cast<double>(count(image, left)), WithinRel(0.5 * 198 * 98 - block, 0.02));
+    CHECK_THAT(static_cast<double>(count(image, right)), WithinRel(0.5 * 198 * 98 - disk, 0.02));
+    CHECK(at(image, 40, 90) == Palette::text);    // inside the block: x = 0.4, y = 0.095
+    CHECK(at(image, 150, 50) == Palette::text);   // the disk's centre
+    CHECK(at(image, 40, 50) == left);             // above the block
+    // Without obstacles nothing is drawn in that colour.
+    CHECK(count(otfluid::render_diagram(diagram, wide_box, two_sites, fluid, {}, def_of(200, false)), Palette::text) == 0);
+}
+
 TEST_CASE("render: an empty cell leaves air", "[render]") {
     auto diagram = two_halves();
     diagram.cells[1] = otfluid::Cell{};

@@ -164,6 +164,23 @@ CellShape shape_of(const std::vector<CellVertex>& boundary, std::span<const Vec2
     return shape;
 }
 
+// An obstacle as the same convex shape: its edges' half-planes, or its disk.
+CellShape shape_of(const Obstacle& obstacle) {
+    CellShape shape;
+    if (obstacle.kind == Obstacle::Kind::disk) {
+        shape.has_disk = true;
+        shape.disk = {obstacle.centre, obstacle.radius};
+    } else {
+        const std::size_t n = obstacle.vertices.size();
+        for (std::size_t k = 0; k < n; ++k)
+            shape.half_planes.push_back({obstacle.vertices[k], obstacle.vertices[(k + 1) % n] - obstacle.vertices[k]});
+    }
+    const Box bounds = obstacle.bounds();
+    shape.bounds.add(bounds.min);
+    shape.bounds.add(bounds.max);
+    return shape;
+}
+
 void fill_cell(const CellShape& shape, const Raster& raster, std::uint8_t colour, std::vector<std::uint8_t>& pixels) {
     const double tol = raster.tolerance;
     const auto [first_row, last_row] =
@@ -462,6 +479,7 @@ Image render_diagram(const PowerDiagram& diagram, const Box& box, std::span<cons
     }
     const bool surface = def.style == RenderStyle::surface;
     if (surface || def.cell_edges) draw_edges(diagram, sites, fluid, raster, image.pixels, surface);
+    for (const Obstacle& obstacle : def.obstacles) fill_cell(shape_of(obstacle), raster, Palette::text, image.pixels);
     draw_label(def.label, raster, image.pixels);
     draw_outline(raster, image.pixels);
     return image;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "otfluid/names.hpp"
+#include "otfluid/obstacles.hpp"
 #include "otfluid/power_diagram.hpp"
 
 namespace otfluid {
@@ -35,6 +36,8 @@ struct RenderDef {
     bool shade_by_speed = false;
     double max_speed = 1.0;       // speed drawn with the lightest shade
     std::string label;            // drawn in the top-left corner on a white ground (digits, letters, . = + -)
+    std::vector<Obstacle> obstacles;  // drawn over the cells in the text colour: a cell an obstacle cuts keeps
+                                      // its uncut boundary, and the obstacle covers the part that is not fluid
 };
 
 // One fixed palette for every frame of a run (the GIF uses it as its global colour table).
