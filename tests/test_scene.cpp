@@ -1034,3 +1034,42 @@ TEST_CASE("particles_rounding = nearest: the count the layout makes, nearest to 
     CHECK_THAT(error_of(scene_text("", "particles_rounding = \"about\"")),
                Contains("bad.toml:10: fluid.0.particles_rounding = \"about\": must be exact or nearest"));
 }
+
+TEST_CASE("simulation.softness sets epsilon from the softness of fluid 0, so the model stays as N changes", "[scene]") {
+    const auto scene_at = [](long particles) {
+        return preset_scene("dam-break", std::vector<std::string>{"fluid.0.particles=" + std::to_string(particles),
+                                                                  "simulation.softness=0.1"});
+    };
+    const SceneDef coarse = scene_at(500);
+    const SceneDef fine = scene_at(2000);
+    // S = ε² ρ |g| / h holds at both counts, and ε falls as h^½ = N^-¼: four times the particles, ε / √2.
+    CHECK_THAT(softness(coarse, 0), WithinRel(0.1, 1e-12));
+    CHECK_THAT(softness(fine, 0), WithinRel(0.1, 1e-12));
+    CHECK_THAT(coarse.simulation.epsilon / fine.simulation.epsilon, WithinRel(std::sqrt(2.0), 1e-12));
+    CHECK(coarse.simulation.epsilon == epsilon_for_softness(coarse, 0.1));
+    // Written back, the scene reads back the same, ε and softness both in it.
+    CHECK(parse_scene(to_toml(fine), "round-trip") == fine);
+    // An ε given after the softness wins, and clears it; one given with it (the same level) must agree.
+    std::string soft(preset_text("dam-break"));
+    soft.replace(soft.find("epsilon = 0.0125"), 16, "softness = 0.1");
+    CHECK(parse_scene(soft, "soft.toml").simulation.epsilon == epsilon_for_softness(parse_scene(soft, "soft.toml"), 0.1));
+    const SceneDef later = parse_scene(soft, "soft.toml", std::vector<std::string>{"simulation.epsilon=0.02"});
+    CHECK(later.simulation.epsilon == 0.02);
+    CHECK(later.simulation.softness == 0.0);
+    CHECK_THROWS_WITH(preset_scene("dam-break", std::vector<std::string>{"simulation.softness=0.1", "simulation.epsilon=0.02"}),
+                      Contains("simulation.epsilon = 0.02 disagrees"));
+    std::string text(preset_text("dam-break"));
+    text.replace(text.find("epsilon = 0.0125"), 16, "epsilon = 0.0125\nsoftness = 0.1");
+    CHECK_THROWS_WITH(parse_scene(text, "both.toml"), Contains("both.toml:13: simulation.epsilon = 0.0125 disagrees with "
+                                                                "simulation.softness = 0.1"));
+    CHECK_THROWS_WITH(preset_scene("dam-break", std::vector<std::string>{"simulation.softness=0.1", "simulation.gravity=[0, 0]"}),
+                      Contains("simulation.softness = 0.1") && Contains("needs gravity"));
+    CHECK_THROWS_WITH(preset_scene("dam-break", std::vector<std::string>{"simulation.softness=-1"}),
+                      Contains("simulation.softness") && Contains("must not be negative"));
+    // A scene built in code is checked, not changed: its ε must be the one its softness gives.
+    SceneDef in_code = fine;
+    in_code.simulation.epsilon *= 1.5;
+    CHECK_THROWS_WITH(validate_scene(in_code), Contains("simulation.epsilon") && Contains("disagrees"));
+    in_code.simulation.epsilon = epsilon_for_softness(in_code, in_code.simulation.softness);
+    CHECK_NOTHROW(validate_scene(in_code));
+}

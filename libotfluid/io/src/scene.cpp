@@ -322,6 +322,7 @@ void validate_keys(const SceneDef& scene, const KeyLocator& where) { Checker(sce
 
 void validate_scene(const SceneDef& scene, const KeyLocator& where) {
     validate_keys(scene, where);
+    check_softness(scene, where);
     check_layouts(scene, where);
 }
 
@@ -359,6 +360,32 @@ void resolve_step_count(SceneDef& scene, int steps_given, int end_time_given, co
                     std::to_string(steps) + " steps of dt = " + format_number(simulation.dt) +
                     "): give one of them");
     simulation.steps = steps;
+}
+
+void check_softness(const SceneDef& scene, const KeyLocator& where) {
+    const SimulationDef& simulation = scene.simulation;
+    if (!(simulation.softness > 0.0)) return;
+    if (!(norm(simulation.gravity) > 0.0))
+        throw Error(where("simulation.softness") + ": simulation.softness = " + format_number(simulation.softness) +
+                    ": sets ε from S = ε² ρ |g| / h, which needs gravity: give simulation.epsilon instead");
+    const double epsilon = epsilon_for_softness(scene, simulation.softness);
+    if (simulation.epsilon != epsilon)
+        throw Error(where("simulation.epsilon") + ": simulation.epsilon = " + format_number(simulation.epsilon) +
+                    " disagrees with simulation.softness = " + format_number(simulation.softness) + ", which gives ε = " +
+                    format_number(epsilon) + " for fluid 0: give one of them");
+}
+
+void resolve_epsilon(SceneDef& scene, int epsilon_given, int softness_given, const KeyLocator& where) {
+    SimulationDef& simulation = scene.simulation;
+    if (!(simulation.softness > 0.0)) return;
+    if (epsilon_given > softness_given) {
+        simulation.softness = 0.0;   // --set simulation.epsilon on a scene with a softness
+        return;
+    }
+    // Given at the same level, ε must be the one the softness gives; given before it, it is replaced.
+    if (epsilon_given < softness_given && norm(simulation.gravity) > 0.0)
+        simulation.epsilon = epsilon_for_softness(scene, simulation.softness);
+    check_softness(scene, where);
 }
 
 }  // namespace detail
@@ -688,6 +715,15 @@ double softness(const SceneDef& scene, std::size_t fluid_index) {
     const FluidDef& fluid = scene.fluids[fluid_index];
     const double cell_size = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
     return scene.simulation.epsilon * scene.simulation.epsilon * fluid.density * norm(scene.simulation.gravity) / cell_size;
+}
+
+double epsilon_for_softness(const SceneDef& scene, double softness) {
+    if (scene.fluids.empty()) throw Error("epsilon_for_softness: the scene has no fluid");
+    const double g = norm(scene.simulation.gravity);
+    if (!(g > 0.0)) throw Error("epsilon_for_softness: a softness needs gravity (S = ε² ρ |g| / h)");
+    const FluidDef& fluid = scene.fluids[0];
+    const double cell_size = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
+    return std::sqrt(softness * cell_size / (fluid.density * g));
 }
 
 FoamingRegime foaming_regime(const SceneDef& scene) {

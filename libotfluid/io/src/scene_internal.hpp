@@ -78,6 +78,11 @@ std::string end_time_error(const SimulationDef& simulation);
 // wins, an override (--set, --steps) over the file (steps winning clears end_time); given at the same level,
 // they must agree. `*_given`: 0 not given, 1 in the file, 2 by an override. Throws otfluid::Error naming the key.
 void resolve_step_count(SceneDef& scene, int steps_given, int end_time_given, const KeyLocator& where);
+// simulation.epsilon from simulation.softness (> 0), by the same rule: the one given later wins (epsilon
+// winning clears softness); given at the same level they must agree. After the keys are checked.
+void resolve_epsilon(SceneDef& scene, int epsilon_given, int softness_given, const KeyLocator& where);
+// A softness (> 0) needs gravity and the ε it gives (epsilon_for_softness); validate_scene checks it.
+void check_softness(const SceneDef& scene, const KeyLocator& where);
 
 // Why a velocity's expressions cannot be evaluated (empty, or muparser's reason), or "" when they can.
 std::string velocity_error(const VelocityDef& velocity);

@@ -193,6 +193,7 @@ void visit_fields(Def& d, Visitor&& v) {
     visit_fields(static_cast<Dynamics&>(d), v);
     v("steps", d.steps, AtLeast{0});
     v("end_time", d.end_time, NonNegative{});
+    v("softness", d.softness, NonNegative{});
     v("seed", d.seed, IntegerRange{0, std::numeric_limits<std::int64_t>::max()});
 }
 

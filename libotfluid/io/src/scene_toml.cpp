@@ -619,18 +619,23 @@ SceneDef parse_scene_in(std::string_view toml_text, std::string_view source_name
     // Where the run's length was given: 0 nowhere, 1 in the file, 2 by an override (detail::resolve_step_count).
     int steps_given = root.at_path("simulation.steps").is_value() ? 1 : 0;
     int end_time_given = root.at_path("simulation.end_time").is_value() ? 1 : 0;
+    int epsilon_given = root.at_path("simulation.epsilon").is_value() ? 1 : 0;
+    int softness_given = root.at_path("simulation.softness").is_value() ? 1 : 0;
     std::vector<Override> parsed_overrides;
     for (const std::string& text : overrides) {
         parsed_overrides.push_back(split_override(text));
         apply_override(root, parsed_overrides.back());
         if (parsed_overrides.back().key == "simulation.steps") steps_given = 2;
         if (parsed_overrides.back().key == "simulation.end_time") end_time_given = 2;
+        if (parsed_overrides.back().key == "simulation.epsilon") epsilon_given = 2;
+        if (parsed_overrides.back().key == "simulation.softness") softness_given = 2;
     }
     Reader reader(source, parsed_overrides, folder);
     SceneDef scene = reader.read(root);
     const detail::KeyLocator where = [&](std::string_view key) { return reader.locate(key); };
     detail::resolve_step_count(scene, steps_given, end_time_given, where);
     (void)detail::round_particle_counts(scene, where);
+    detail::resolve_epsilon(scene, epsilon_given, softness_given, where);
     detail::check_layouts(scene, where);
     return scene;
 }

@@ -101,6 +101,7 @@ struct FluidDef {
 struct SimulationDef : DynamicsDef {
     long steps = 200;
     double end_time = 0.0;              // > 0: the run's length in seconds, steps = round(end_time / dt)
+    double softness = 0.0;              // > 0: ε follows from it, S = ε² ρ |g| / h of fluid 0 (epsilon_for_softness)
     std::uint64_t seed = 1;             // TOML integers are signed: at most 2^63 − 1 in a file
 
     friend bool operator==(const SimulationDef&, const SimulationDef&) = default;
@@ -252,6 +253,10 @@ long step_count(const SimulationDef& simulation);
 // The softness S = ε² ρ |g| / h of a fluid (h = sqrt(mean target area)): how far a resting particle sits
 // below its cell's centroid, in cell sizes (docs/scenes.md).
 double softness(const SceneDef& scene, std::size_t fluid_index);
+// The ε that gives fluid 0 the softness S: sqrt(S h / (ρ |g|)), h = sqrt(its area / its particles). What a
+// scene's simulation.softness sets ε to when the scene is read, so that the model stays the same as the
+// particle count changes (docs/scenes.md, "Softness"). Throws otfluid::Error without gravity.
+double epsilon_for_softness(const SceneDef& scene, double softness);
 
 // Whether the scene's time step and softness lie in the region where the stability maps of
 // docs/validation.md ("Where the methods fail": drop and dam-break over ω dt and S, both solvers, both
