@@ -1073,3 +1073,20 @@ TEST_CASE("simulation.softness sets epsilon from the softness of fluid 0, so the
     in_code.simulation.epsilon = epsilon_for_softness(in_code, in_code.simulation.softness);
     CHECK_NOTHROW(validate_scene(in_code));
 }
+
+TEST_CASE("a fluid far softer than the stability maps reach is refused, with the epsilon that fixes it", "[scene]") {
+    // density = 1000 at the drop's ε: S = ε² ρ |g| / h ≈ 100, particles that would sink through their cells.
+    const std::vector<std::string> dense{"fluid.0.density=1000"};
+    CHECK_THROWS_WITH(preset_scene("drop", dense),
+                      Contains("--set fluid.0.density=1000: fluid.0.density = 1000") && Contains("softness S") &&
+                          Contains("refuses S above 20") && Contains("simulation.softness = 0.1"));
+    // The fix the message names is accepted and gives S = 0.1; a scene built in code is checked alike.
+    const SceneDef fixed = preset_scene("drop", std::vector<std::string>{"fluid.0.density=1000", "simulation.softness=0.1"});
+    CHECK_THAT(softness(fixed, 0), WithinRel(0.1, 1e-12));
+    SceneDef in_code = preset_scene("drop");
+    in_code.fluids[0].density = 1000.0;
+    CHECK_THROWS_WITH(validate_scene(in_code), Contains("fluid.0.density") && Contains("refuses S above 20"));
+    // At the limit's edge: S just below 20 passes.
+    in_code.fluids[0].density *= 0.99 * SceneLimits::max_softness / softness(in_code, 0);
+    CHECK_NOTHROW(validate_scene(in_code));
+}

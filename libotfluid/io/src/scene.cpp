@@ -323,7 +323,27 @@ void validate_keys(const SceneDef& scene, const KeyLocator& where) { Checker(sce
 void validate_scene(const SceneDef& scene, const KeyLocator& where) {
     validate_keys(scene, where);
     check_softness(scene, where);
+    check_stiffness(scene, where);
     check_layouts(scene, where);
+}
+
+void check_stiffness(const SceneDef& scene, const KeyLocator& where) {
+    if (!(norm(scene.simulation.gravity) > 0.0)) return;
+    for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
+        const double s = softness(scene, f);
+        if (!(s > SceneLimits::max_softness)) continue;
+        const FluidDef& fluid = scene.fluids[f];
+        const double h = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
+        const double fix = std::sqrt(0.1 * h / (fluid.density * norm(scene.simulation.gravity)));
+        const std::string key = fluid_key(f) + ".density";
+        throw Error(where(key) + ": " + key + " = " + format_number(fluid.density) + " gives the softness S = ε²ρ|g|/h = " +
+                    rounded_text(s, 3) + " (ε = " + format_number(scene.simulation.epsilon) + ", h = " + rounded_text(h, 3) +
+                    "): a resting particle would sit " + rounded_text(s, 3) +
+                    " cells below its cell's centroid and sink through the cells. otfluid refuses S above " +
+                    rounded_text(SceneLimits::max_softness, 3) + " (the stability maps of docs/validation.md reach " +
+                    "S = 2); for S = 0.1 give simulation.epsilon = " + rounded_text(fix, 3) +
+                    " or simulation.softness = 0.1 (docs/scenes.md, \"Softness\")");
+    }
 }
 
 namespace {

@@ -83,6 +83,9 @@ void resolve_step_count(SceneDef& scene, int steps_given, int end_time_given, co
 void resolve_epsilon(SceneDef& scene, int epsilon_given, int softness_given, const KeyLocator& where);
 // A softness (> 0) needs gravity and the ε it gives (epsilon_for_softness); validate_scene checks it.
 void check_softness(const SceneDef& scene, const KeyLocator& where);
+// No fluid softer than SceneLimits::max_softness: such a fluid sinks through its cells (docs/scenes.md,
+// "Softness"); the message gives the ε of S = 0.1. After resolve_epsilon.
+void check_stiffness(const SceneDef& scene, const KeyLocator& where);
 
 // Why a velocity's expressions cannot be evaluated (empty, or muparser's reason), or "" when they can.
 std::string velocity_error(const VelocityDef& velocity);

@@ -636,6 +636,7 @@ SceneDef parse_scene_in(std::string_view toml_text, std::string_view source_name
     detail::resolve_step_count(scene, steps_given, end_time_given, where);
     (void)detail::round_particle_counts(scene, where);
     detail::resolve_epsilon(scene, epsilon_given, softness_given, where);
+    detail::check_stiffness(scene, where);
     detail::check_layouts(scene, where);
     return scene;
 }

@@ -39,6 +39,9 @@ struct SceneLimits {
     // Tables, arrays and dotted-key parts nested in a scene file or a --set value (a scene nests 6 deep);
     // deeper nesting is refused before parsing, since the TOML parser recurses once per level.
     static constexpr int max_nesting = 32;
+    // The softest fluid a scene may have, S = ε²ρ|g|/h: ten times the softest the stability maps measured
+    // (docs/validation.md); above it particles sink through their cells (`density = 1000` at the presets' ε).
+    static constexpr double max_softness = 20.0;
 };
 
 // Why `box` is outside the box limits of SceneLimits (corners, side lengths), or "" when it is inside them;
