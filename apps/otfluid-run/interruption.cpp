@@ -5,6 +5,7 @@
 
 #include <signal.h>
 
+#include <atomic>
 #include <csignal>
 #include <cstring>
 #include <iterator>
@@ -13,17 +14,24 @@ namespace otfluid_run {
 
 namespace {
 
-// The one global of the app: which signal came first (0: none). Written only by the handler.
-volatile std::sig_atomic_t received_signal = 0;
+// The one global of the app: which signal came first (0: none). Written only by the handler, with a
+// compare-and-swap: lock-free, so async-signal-safe.
+std::atomic<int> received_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free);
 
-// Only async-signal-safe calls here: sigaction and the write of a sig_atomic_t.
+// Only async-signal-safe calls here: the compare-and-swap, sigaction and raise.
 extern "C" void record_signal(int signal) {
-    if (received_signal == 0) received_signal = signal;
+    int none = 0;
+    const bool first = received_signal.compare_exchange_strong(none, signal);
     struct sigaction action;
     std::memset(&action, 0, sizeof action);
     sigemptyset(&action.sa_mask);
     action.sa_handler = SIG_DFL;
     for (const int stop : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(stop, &action, nullptr);
+    // A second stop signal can reach this handler too: sent right after the first, it may be delivered to
+    // another of the process's (OpenMP) threads while the first handler runs, before the default action is
+    // back. It ends the process now, as one arriving later does.
+    if (!first && signal != SIGPIPE) ::raise(signal);
 }
 
 }  // namespace
@@ -42,7 +50,7 @@ InterruptHandlers::~InterruptHandlers() {
     for (std::size_t k = 0; k < std::size(handled); ++k) ::sigaction(handled[k], &previous_[k], nullptr);
 }
 
-int InterruptHandlers::received() const { return received_signal; }
+int InterruptHandlers::received() const { return received_signal.load(); }
 
 void watch_broken_pipes() {
     struct sigaction action;
