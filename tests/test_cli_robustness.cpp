@@ -362,13 +362,21 @@ TEST_CASE("a folder that cannot be resumed says why, exits 2 and is left as it w
         text.replace(text.rfind(",0."), 3, ",x.");
         write_text(f / "state" / "step_00023.csv", text);
     });
-    spoiled("other-size", [](const fs::path& f) {
+    // scene.toml edited by hand: its fingerprint line no longer matches (issue 20). Without the line (as an
+    // otfluid-run before it wrote the file), the edit is still caught where it contradicts the run's files.
+    const auto without_fingerprint = [](std::string text) { return text.substr(text.find('\n') + 1); };
+    spoiled("edited-scene", [](const fs::path& f) {
         std::string text = read_text(f / "scene.toml");
+        text.replace(text.find("restitution = 0.5"), 17, "restitution = 0.9");
+        write_text(f / "scene.toml", text);
+    });
+    spoiled("other-size", [&](const fs::path& f) {
+        std::string text = without_fingerprint(read_text(f / "scene.toml"));
         text.replace(text.find("image_size = 48"), 15, "image_size = 64");
         write_text(f / "scene.toml", text);
     });
-    spoiled("other-scene", [](const fs::path& f) {
-        std::string text = read_text(f / "scene.toml");
+    spoiled("other-scene", [&](const fs::path& f) {
+        std::string text = without_fingerprint(read_text(f / "scene.toml"));
         text.replace(text.find("particles = 120"), 15, "particles = 100");
         write_text(f / "scene.toml", text);
     });
@@ -413,6 +421,7 @@ TEST_CASE("a folder that cannot be resumed says why, exits 2 and is left as it w
         {"--resume no-frame --steps 30", {"frames/frame_00002.png is missing"}},
         {"--resume no-gif --steps 30", {"animation.gif is missing"}},
         {"--resume bad-dump --steps 30", {"step_00023.csv:", "\"x."}},
+        {"--resume edited-scene --steps 30", {"scene.toml was edited since the run wrote it", "otfluid-run edited-scene/scene.toml --out"}},
         {"--resume other-scene --steps 30", {"cannot resume from", "120 particles, the scene 100"}},
         {"--resume other-size --steps 30", {"cannot continue", "animation.gif", "another image size"}},
     };

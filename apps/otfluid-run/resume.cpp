@@ -77,6 +77,7 @@ otfluid::SceneDef resumed_scene(const fs::path& folder, const std::vector<std::s
         throw Error(named + " holds no run to resume (no scene.toml or no metrics.csv)");
     // Checking the scene reads no layout file (a `layout = "file"` input may be gone): the positions
     // come from the dump, and only a run that starts over (no dump yet) makes its layout again.
+    check_scene_fingerprint(folder / run_entry::scene);
     return otfluid::load_scene(folder / run_entry::scene, overrides);
 }
 

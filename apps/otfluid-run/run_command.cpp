@@ -234,7 +234,7 @@ public:
 private:
     // scene.toml, then each sink opened (a new run) or continued (a resumed one).
     void open_outputs(RunStart& start) {
-        otfluid::write_file_atomically(folder_ / run_entry::scene, otfluid::to_toml(scene_));
+        otfluid::write_file_atomically(folder_ / run_entry::scene, fingerprinted_scene(otfluid::to_toml(scene_)));
         if (!start.resume || !start.resume->from_dump()) {
             for (const auto& sink : sinks_) sink->open(summary_);
             return;

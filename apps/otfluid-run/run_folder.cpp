@@ -1,6 +1,12 @@
 // The output folder's checks, lock and listings.
 #include "run_folder.hpp"
 
+#include <cstdint>
+#include <cstdio>
+
+#include "otfluid/error.hpp"
+#include "otfluid/files.hpp"
+
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
@@ -27,6 +33,41 @@ bool exists_no_follow(const fs::path& path) {
 }
 
 }  // namespace
+
+namespace {
+
+constexpr std::string_view fingerprint_prefix = "# otfluid-run scene fingerprint ";
+
+std::string fingerprint_of(std::string_view text) {
+    std::uint64_t hash = 14695981039346656037ull;   // FNV-1a, 64 bits
+    for (const unsigned char c : text) {
+        hash ^= c;
+        hash *= 1099511628211ull;
+    }
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(hash));
+    return hex;
+}
+
+}  // namespace
+
+std::string fingerprinted_scene(std::string_view scene_text) {
+    return std::string(fingerprint_prefix) + fingerprint_of(scene_text) +
+           " (--resume refuses this file once edited)\n" + std::string(scene_text);
+}
+
+void check_scene_fingerprint(const fs::path& file) {
+    const std::string text = otfluid::read_text_file(file, "scene file", otfluid::max_scene_file_bytes);
+    if (!text.starts_with(fingerprint_prefix)) return;
+    const std::size_t end = text.find('\n');
+    if (end == std::string::npos) throw otfluid::Error(file.string() + ":1: a fingerprint line and no scene");
+    const std::string recorded = text.substr(fingerprint_prefix.size(), 16);
+    const std::string found = fingerprint_of(std::string_view(text).substr(end + 1));
+    if (recorded != found)
+        throw otfluid::Error(file.string() + " was edited since the run wrote it (fingerprint " + found + ", written " +
+                             recorded + "): --resume goes on with the run as it was. To run the edited scene, start "
+                             "a new run from it: otfluid-run " + file.string() + " --out NEW_FOLDER");
+}
 
 bool holds_run(const fs::path& folder) {
     return exists_no_follow(folder / run_entry::scene) && exists_no_follow(folder / run_entry::metrics);

@@ -37,6 +37,13 @@ std::vector<std::string> check_run_folder(const std::filesystem::path& folder, s
 // summary.json` writes one, and a second solve beside it must not be refused.
 bool holds_run(const std::filesystem::path& folder);
 
+// scene.toml as a run writes it: a first comment line holding a fingerprint (FNV-1a, 64 bits) of the scene
+// text below it, so that --resume can tell a file edited since (docs/cli.md, "Resuming a run").
+std::string fingerprinted_scene(std::string_view scene_text);
+// Throws otfluid::Error when scene.toml's fingerprint does not match the text below it. A file without the
+// line (written by an otfluid-run before it) passes, and is checked against the dump as before.
+void check_scene_fingerprint(const std::filesystem::path& file);
+
 // The nearest folder above `path` that holds a run (its scene.toml and metrics.csv, or its summary.json),
 // if any: no output goes inside another run's folder, where it would be taken for part of that run (or
 // replace one of its files) and be removed by its --overwrite.
