@@ -218,9 +218,10 @@ TEST_CASE("a second signal ends the run at once, and the folder still resumes", 
     REQUIRE(::kill(pid, SIGINT) == 0);
     REQUIRE(::kill(pid, SIGTERM) == 0);
     const int status = wait_for(pid);
-    // Ended by SIGTERM's default action: no summary, as a kill -9 would leave it.
+    // Ended by a signal's default action: no summary, as a kill -9 would leave it. Sent back to back, the two
+    // may reach two threads at once, and then either is the one the handler saw second and re-raised.
     REQUIRE(WIFSIGNALED(status));
-    CHECK(WTERMSIG(status) == SIGTERM);
+    CHECK((WTERMSIG(status) == SIGTERM || WTERMSIG(status) == SIGINT));
     CHECK_FALSE(fs::exists(folder / "run" / "summary.json"));
     std::string last_dump;
     for (const std::string& file : files_under(folder / "run"))
