@@ -1,5 +1,6 @@
-// The area Jacobian against central differences of the cell areas: the one check that the plain and the
-// obstacle tests (test_ot_solver.cpp, test_obstacles.cpp) both make, so that both hold it to the same rule.
+// The area derivatives against central differences of the cell areas, in the weights (area_jacobian) and
+// in the sites (area_change_of_moves): the checks that the plain and the obstacle tests (test_ot_solver.cpp,
+// test_obstacles.cpp) both make, so that both hold them to the same rule.
 #pragma once
 
 #include <cmath>
@@ -40,6 +41,30 @@ inline void check_area_jacobian_by_differences(const PowerDiagram& diagram, std:
             CHECK_THAT(fd, Catch::Matchers::WithinAbs(analytic, 1e-5 * (1.0 + std::abs(analytic))));
         }
     }
+}
+
+// area_change_of_moves(diagram, sites, moves) cell by cell against (|C_i(y + h m)| − |C_i(y − h m)|) / 2h,
+// within 1e-6 (1 + |change|); h = 1e-7. Returns the analytic changes (for checks on their sum).
+inline std::vector<double> check_area_change_by_differences(const PowerDiagram& diagram, std::span<const Vec2> sites,
+                                                            std::span<const double> weights, const DiagramDef& d,
+                                                            std::span<const Vec2> moves) {
+    const std::size_t n = sites.size();
+    const std::vector<double> analytic = area_change_of_moves(diagram, sites, moves);
+    const double h = 1e-7;
+    std::vector<Vec2> up(sites.begin(), sites.end());
+    std::vector<Vec2> down = up;
+    for (std::size_t i = 0; i < n; ++i) {
+        up[i] += h * moves[i];
+        down[i] -= h * moves[i];
+    }
+    const PowerDiagram du = compute_power_diagram(up, weights, d);
+    const PowerDiagram dd = compute_power_diagram(down, weights, d);
+    for (std::size_t i = 0; i < n; ++i) {
+        INFO("cell " << i);
+        CHECK_THAT((du.cells[i].area - dd.cells[i].area) / (2.0 * h),
+                   Catch::Matchers::WithinAbs(analytic[i], 1e-6 * (1.0 + std::abs(analytic[i]))));
+    }
+    return analytic;
 }
 
 }  // namespace otfluid::test

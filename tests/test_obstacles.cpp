@@ -173,18 +173,7 @@ TEST_CASE("with obstacles the area Jacobian and the site-move derivative match f
             test::Random random(83);
             std::vector<Vec2> moves(n);
             for (Vec2& m : moves) m = {random.uniform(-1.0, 1.0), random.uniform(-1.0, 1.0)};
-            const std::vector<double> analytic = area_change_of_moves(diagram, sites, moves);
-            const double step = 1e-7;
-            auto up = sites, down = sites;
-            for (std::size_t i = 0; i < n; ++i) {
-                up[i] += step * moves[i];
-                down[i] -= step * moves[i];
-            }
-            const PowerDiagram du = compute_power_diagram(up, weights, d);
-            const PowerDiagram dd = compute_power_diagram(down, weights, d);
-            for (std::size_t i = 0; i < n; ++i)
-                CHECK_THAT((du.cells[i].area - dd.cells[i].area) / (2.0 * step),
-                           WithinAbs(analytic[i], 1e-6 * (1.0 + std::abs(analytic[i]))));
+            test::check_area_change_by_differences(diagram, sites, weights, d, moves);
         }
     }
 }

@@ -167,25 +167,13 @@ TEST_CASE("the area change of site moves matches finite differences of the areas
             std::vector<Vec2> all(n);
             for (Vec2& m : all) m = {random.uniform(-1.0, 1.0), random.uniform(-1.0, 1.0)};
             directions.push_back(all);
-            const double h = 1e-7;
             for (const std::vector<Vec2>& moves : directions) {
-                const std::vector<double> analytic = area_change_of_moves(diagram, sites, moves);
                 PowerDiagram without_midpoints = diagram;
                 without_midpoints.edge_midpoints.clear();
                 CHECK_THROWS_WITH(area_change_of_moves(without_midpoints, sites, moves), Catch::Matchers::Contains("edge midpoints"));
-                auto up = sites, down = sites;
-                for (std::size_t i = 0; i < n; ++i) {
-                    up[i] += h * moves[i];
-                    down[i] -= h * moves[i];
-                }
-                const PowerDiagram du = compute_power_diagram(up, weights, d);
-                const PowerDiagram dd = compute_power_diagram(down, weights, d);
                 double total = 0.0;
-                for (std::size_t i = 0; i < n; ++i) {
-                    const double fd = (du.cells[i].area - dd.cells[i].area) / (2.0 * h);
-                    CHECK_THAT(fd, Catch::Matchers::WithinAbs(analytic[i], 1e-6 * (1.0 + std::abs(analytic[i]))));
-                    total += analytic[i];
-                }
+                for (const double change : test::check_area_change_by_differences(diagram, sites, weights, d, moves))
+                    total += change;
                 // Without air the cells tile the box whatever the sites do: the changes sum to zero.
                 if (!air) CHECK_THAT(total, Catch::Matchers::WithinAbs(0.0, 1e-12));
             }
