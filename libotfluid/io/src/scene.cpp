@@ -68,6 +68,11 @@ long SceneDef::particle_count() const {
     return sum;
 }
 
+namespace {
+// A fluid's mean cell side h = sqrt(area / particles), the length its softness is measured in.
+double cell_size_of(const FluidDef& fluid) { return std::sqrt(fluid.area() / static_cast<double>(fluid.particles)); }
+}  // namespace
+
 namespace detail {
 
 namespace {
@@ -141,7 +146,7 @@ private:
         if (fluid.region.empty()) fail_about(dotted(key, "region"), "a fluid needs at least one shape");
         for (std::size_t s = 0; s < fluid.region.size(); ++s) check_shape(f, s);
         // Cells far below the box's size cannot be resolved (nor laid out) in its coordinates.
-        const double cell = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
+        const double cell = cell_size_of(fluid);
         const double box_size = std::max(scene_.box.width(), scene_.box.height());
         if (!(cell >= SceneLimits::min_relative_cell * box_size))
             fail(dotted(key, "particles"), std::to_string(fluid.particles),
@@ -333,8 +338,8 @@ void check_stiffness(const SceneDef& scene, const KeyLocator& where) {
         const double s = softness(scene, f);
         if (!(s > SceneLimits::max_softness)) continue;
         const FluidDef& fluid = scene.fluids[f];
-        const double h = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
-        const double fix = std::sqrt(0.1 * h / (fluid.density * norm(scene.simulation.gravity)));
+        const double h = cell_size_of(fluid);
+        const double fix = epsilon_for_softness(scene, 0.1, f);
         const std::string key = fluid_key(f) + ".density";
         throw Error(where(key) + ": " + key + " = " + format_number(fluid.density) + " gives the softness S = ε²ρ|g|/h = " +
                     rounded_text(s, 3) + " (ε = " + format_number(scene.simulation.epsilon) + ", h = " + rounded_text(h, 3) +
@@ -733,17 +738,18 @@ double softness(const SceneDef& scene, std::size_t fluid_index) {
         throw Error("softness: fluid index " + std::to_string(fluid_index) + " out of range (the scene has " +
                     count_text(static_cast<long>(scene.fluids.size()), "fluid") + ")");
     const FluidDef& fluid = scene.fluids[fluid_index];
-    const double cell_size = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
-    return scene.simulation.epsilon * scene.simulation.epsilon * fluid.density * norm(scene.simulation.gravity) / cell_size;
+    return scene.simulation.epsilon * scene.simulation.epsilon * fluid.density * norm(scene.simulation.gravity) /
+           cell_size_of(fluid);
 }
 
-double epsilon_for_softness(const SceneDef& scene, double softness) {
-    if (scene.fluids.empty()) throw Error("epsilon_for_softness: the scene has no fluid");
+double epsilon_for_softness(const SceneDef& scene, double softness, std::size_t fluid_index) {
+    if (fluid_index >= scene.fluids.size())
+        throw Error("epsilon_for_softness: fluid index " + std::to_string(fluid_index) + " out of range (the scene has " +
+                    count_text(static_cast<long>(scene.fluids.size()), "fluid") + ")");
     const double g = norm(scene.simulation.gravity);
     if (!(g > 0.0)) throw Error("epsilon_for_softness: a softness needs gravity (S = ε² ρ |g| / h)");
-    const FluidDef& fluid = scene.fluids[0];
-    const double cell_size = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
-    return std::sqrt(softness * cell_size / (fluid.density * g));
+    const FluidDef& fluid = scene.fluids[fluid_index];
+    return std::sqrt(softness * cell_size_of(fluid) / (fluid.density * g));
 }
 
 FoamingRegime foaming_regime(const SceneDef& scene) {

@@ -256,10 +256,11 @@ long step_count(const SimulationDef& simulation);
 // The softness S = ε² ρ |g| / h of a fluid (h = sqrt(mean target area)): how far a resting particle sits
 // below its cell's centroid, in cell sizes (docs/scenes.md).
 double softness(const SceneDef& scene, std::size_t fluid_index);
-// The ε that gives fluid 0 the softness S: sqrt(S h / (ρ |g|)), h = sqrt(its area / its particles). What a
-// scene's simulation.softness sets ε to when the scene is read, so that the model stays the same as the
-// particle count changes (docs/scenes.md, "Softness"). Throws otfluid::Error without gravity.
-double epsilon_for_softness(const SceneDef& scene, double softness);
+// The ε that gives a fluid (fluid 0 by default) the softness S: sqrt(S h / (ρ |g|)), h = sqrt(its area / its
+// particles). For fluid 0 it is what a scene's simulation.softness sets ε to when the scene is read, so that
+// the model stays the same as the particle count changes (docs/scenes.md, "Softness"). Throws otfluid::Error
+// without gravity or for an index out of range.
+double epsilon_for_softness(const SceneDef& scene, double softness, std::size_t fluid_index = 0);
 
 // Whether the scene's time step and softness lie in the region where the stability maps of
 // docs/validation.md ("Where the methods fail": drop and dam-break over ω dt and S, both solvers, both
