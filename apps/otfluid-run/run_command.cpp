@@ -74,11 +74,7 @@ void list_keys() {
 
 // Adds the flag to a scene reader's message that names an override a flag stood for.
 Error with_flag_names(const Error& e, const RunOptions& o) {
-    std::string message = e.what();
-    for (std::size_t k = 0; k < o.flag_overrides.size(); ++k)
-        if (message.find("--set " + o.flag_overrides[k]) != std::string::npos)
-            message += " (" + o.flag_names[k] + " stands for --set " + o.flag_overrides[k] + ")";
-    return Error(message);
+    return Error(add_flag_names(e.what(), o.flag_overrides, o.flag_names));
 }
 
 // The scene the options ask for; errors name the file / override, and the flag when a flag set the key.

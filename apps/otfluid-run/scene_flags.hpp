@@ -4,6 +4,8 @@
 #pragma once
 
 #include <array>
+#include <span>
+#include <string>
 #include <string_view>
 
 namespace otfluid_run {
@@ -33,5 +35,15 @@ inline constexpr std::array<SceneFlag, 14> scene_flags{{
      "Also write each frame's particles for ParaView (vtk/particles_NNNNN.vtp, vtk/particles.pvd)"},
     {"--vtk-binary", "output.vtk_encoding", "", "binary", "Write the VTK files' data as appended raw binary"},
 }};
+
+// An error of the scene reader about an override a flag gave, with the flag named: "... (--tolerance 0
+// stands for --set solver.tolerance=0)". flag_names[k] is the flag of overrides[k], or empty for a --set.
+inline std::string add_flag_names(std::string message, std::span<const std::string> overrides,
+                                   std::span<const std::string> flag_names) {
+    for (std::size_t k = 0; k < overrides.size() && k < flag_names.size(); ++k)
+        if (!flag_names[k].empty() && message.find("--set " + overrides[k]) != std::string::npos)
+            message += " (" + flag_names[k] + " stands for --set " + overrides[k] + ")";
+    return message;
+}
 
 }  // namespace otfluid_run

@@ -27,6 +27,7 @@
 #include "otfluid/vtk.hpp"
 #include "run_folder.hpp"
 #include "run_output.hpp"
+#include "scene_flags.hpp"
 
 namespace otfluid_run {
 
@@ -73,11 +74,7 @@ otfluid::SolverDef solver_of(const SolveOptions& options) {
     try {
         return otfluid::parse_solver(options.solver_overrides);
     } catch (const Error& e) {
-        std::string message = e.what();
-        for (std::size_t k = 0; k < options.solver_overrides.size(); ++k)
-            if (!options.flag_names[k].empty() && message.find("--set " + options.solver_overrides[k]) != std::string::npos)
-                message += " (" + options.flag_names[k] + " stands for --set " + options.solver_overrides[k] + ")";
-        throw Error(message);
+        throw Error(add_flag_names(e.what(), options.solver_overrides, options.flag_names));
     }
 }
 
