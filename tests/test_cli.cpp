@@ -13,6 +13,7 @@
 #include <fstream>
 #include <iterator>
 #include <memory>
+#include <numbers>
 #include <random>
 #include <regex>
 #include <sstream>
@@ -22,6 +23,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "otfluid/cell_outline.hpp"
 #include "otfluid/csv.hpp"
 #include "otfluid/render.hpp"
 #include "otfluid/scene.hpp"
@@ -386,8 +388,26 @@ TEST_CASE("the README's solve command runs as written on the shipped scenes/site
     CHECK(read_text(folder / "plain.csv") == with_cells);
     const Outcome bad = run_app(folder, "solve --sites scenes/sites.csv --out r.csv --cells cells.txt");
     CHECK(bad.code == 2);
-    CHECK_THAT(bad.err, Contains("--cells cells.txt") && Contains(".vtp"));
+    CHECK_THAT(bad.err, Contains("--cells cells.txt") && Contains(".vtp") && Contains(".csv"));
     CHECK_FALSE(fs::exists(folder / "r.csv"));
+    // The same polygons as a CSV table: one per cell, each with the cell's area up to what the arcs' chords
+    // lose, at most r L θ²/12 ≤ π w θ²/6 for arcs of the disk of radius r = √w (L ≤ 2πr).
+    REQUIRE(run_app(folder, "solve --sites scenes/sites.csv --fluid-volume 0.3 --out c.csv --cells polygons.csv").code == 0);
+    const otfluid::CsvTable polygons = otfluid::read_csv(folder / "polygons.csv");
+    const std::vector<double> particle = polygons.column("particle"), x = polygons.column("x"), y = polygons.column("y");
+    std::vector<double> twice_area(sites.rows.size(), 0.0);
+    for (std::size_t first = 0, last = 0; first < particle.size(); first = last) {
+        while (last < particle.size() && particle[last] == particle[first]) ++last;
+        for (std::size_t k = first + 1; k + 1 < last; ++k)   // a fan from the first vertex
+            twice_area.at(static_cast<std::size_t>(particle[first])) +=
+                (x[k] - x[first]) * (y[k + 1] - y[first]) - (x[k + 1] - x[first]) * (y[k] - y[first]);
+    }
+    const std::vector<double> weights = cells.column("weight");
+    for (std::size_t i = 0; i < areas.size(); ++i) {
+        const double chords = std::numbers::pi * weights[i] * otfluid::outline_max_arc_angle * otfluid::outline_max_arc_angle / 6.0;
+        CHECK(0.5 * twice_area[i] <= areas[i] * (1.0 + 1e-9));
+        CHECK(0.5 * twice_area[i] >= areas[i] - chords);
+    }
 }
 
 TEST_CASE("otfluid-run: the stability warning printed on stderr is summary.json's warning", "[cli]") {

@@ -1,6 +1,7 @@
 // ParaView output (vtk.hpp): the .vtp document of a diagram read back — its polygons have the cells'
 // areas up to the arc sampling, its cell data are the fields given — the particles' point cloud, the binary
 // encoding against the ASCII one, and the .pvd that lists the series.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -13,11 +14,14 @@
 
 #include "otfluid/error.hpp"
 #include "otfluid/power_diagram.hpp"
+#include "otfluid/cell_outline.hpp"
 #include "otfluid/vtk.hpp"
+#include "cli_support.hpp"
 #include "support.hpp"
 
 using namespace otfluid;
 using Catch::Matchers::Contains;
+using Catch::Matchers::WithinAbs;
 
 namespace {
 
@@ -74,7 +78,7 @@ TEST_CASE("vtk_polydata: one polygon per non-empty cell, with its area and field
             velocity[i] = {0.001 * static_cast<double>(i), -1.0};
             pressure[i] = weights[i] * 50.0;
         }
-        const std::string document = vtk_polydata(diagram, sites, {fluid, weights, pressure, velocity});
+        const std::string document = vtk_polydata(diagram, sites, {fluid, weights, pressure, velocity, {}});
         CHECK_THAT(document, Contains("<VTKFile type=\"PolyData\""));
 
         const std::vector<double> particle = data_array(document, "particle");
@@ -90,10 +94,10 @@ TEST_CASE("vtk_polydata: one polygon per non-empty cell, with its area and field
         for (std::size_t p = 0; p < particle.size(); ++p) {
             const auto i = static_cast<std::size_t>(particle[p]);
             CHECK(area[p] == diagram.cells[i].area);
-            // A chord of angle θ ≤ vtk_max_arc_angle cuts r²(θ − sin θ)/2 ≤ r² θ³/12 off the sector, so an arc
+            // A chord of angle θ ≤ outline_max_arc_angle cuts r²(θ − sin θ)/2 ≤ r² θ³/12 off the sector, so an arc
             // of length L loses at most r L θ²/12; cells without arcs are exact to rounding.
             const double r = std::sqrt(weights[i]);
-            const double bound = r * diagram.cells[i].arc_length * vtk_max_arc_angle * vtk_max_arc_angle / 12.0;
+            const double bound = r * diagram.cells[i].arc_length * outline_max_arc_angle * outline_max_arc_angle / 12.0;
             CHECK(std::abs(areas[p] - diagram.cells[i].area) <= bound * 1.0001 + 1e-12 * diagram.cells[i].area);
             CHECK(areas[p] <= diagram.cells[i].area * (1.0 + 1e-12));
             CHECK(fluid_back[p] == fluid[i]);
@@ -102,6 +106,47 @@ TEST_CASE("vtk_polydata: one polygon per non-empty cell, with its area and field
             CHECK(velocity_back[3 * p + 2] == 0.0);
         }
     }
+}
+
+TEST_CASE("vtk_polydata cuts the cells an obstacle cuts: the polygons hold the cells' areas and avoid it", "[vtk]") {
+    const std::vector<Vec2> sites = test::random_sites(200, 11);
+    const std::vector<double> weights(sites.size(), 0.0);
+    const std::vector<Obstacle> obstacles{Obstacle::rectangle(Box{{0.3, 0.0}, {0.55, 0.25}}),
+                                          Obstacle::polygon({{0.6, 0.6}, {0.9, 0.65}, {0.7, 0.85}})};
+    DiagramDef def;
+    def.obstacles = obstacles;
+    const PowerDiagram diagram = compute_power_diagram(sites, weights, def);
+    VtkCellFields fields;
+    fields.obstacles = obstacles;
+    const std::string document = vtk_polydata(diagram, sites, fields);
+    const std::vector<double> particle = data_array(document, "particle");
+    const std::vector<double> areas = polygon_areas(document);
+    // Without air every piece is exact: per particle, the pieces sum to the core's cut area.
+    std::vector<double> total(sites.size(), 0.0);
+    for (std::size_t p = 0; p < particle.size(); ++p) total[static_cast<std::size_t>(particle[p])] += areas[p];
+    for (std::size_t i = 0; i < sites.size(); ++i) CHECK_THAT(total[i], WithinAbs(diagram.cells[i].area, 1e-13));
+    std::vector<int> pieces(sites.size(), 0);
+    for (const double p : particle) ++pieces[static_cast<std::size_t>(p)];
+    CHECK(std::count_if(pieces.begin(), pieces.end(), [](int k) { return k > 1; }) > 0);   // some cell is split
+    const std::vector<double> points = data_array(document, "Points");
+    for (std::size_t k = 0; k < points.size(); k += 3)
+        for (const Obstacle& o : obstacles) CHECK_FALSE(o.contains({points[k], points[k + 1]}, 1e-12));
+}
+
+TEST_CASE("otfluid-run --vtk writes cells cut to the fluid domain around an obstacle", "[vtk][cli]") {
+    namespace fs = std::filesystem;
+    using namespace otfluid::test::cli;
+    const fs::path folder = scratch_folder("vtk-obstacle");
+    fs::create_directories(folder);
+    test::write_text(folder / "scene.toml", "[simulation]\nsteps = 1\n[[fluid]]\nparticles = 200\n"
+                                      "region = [{shape = \"rectangle\", min = [0.0, 0.2], max = [1.0, 0.6]}]\n"
+                                      "[[obstacle]]\nshape = \"rectangle\"\nmin = [0.4, 0.0]\nmax = [0.6, 0.2]\n");
+    REQUIRE(run_app(folder, "scene.toml --vtk --no-gif --no-frames --out run").code == 0);
+    const std::string document = test::read_text(folder / "run" / "vtk" / "cells_00000.vtp");
+    const std::vector<double> points = data_array(document, "Points");
+    REQUIRE(points.size() > 30);
+    const Obstacle block = Obstacle::rectangle(Box{{0.4, 0.0}, {0.6, 0.2}});
+    for (std::size_t k = 0; k < points.size(); k += 3) CHECK_FALSE(block.contains({points[k], points[k + 1]}, 1e-12));
 }
 
 TEST_CASE("vtk_polydata refuses cells without boundaries and mismatched fields", "[vtk]") {
@@ -113,7 +158,7 @@ TEST_CASE("vtk_polydata refuses cells without boundaries and mismatched fields",
                       Contains("keep_boundaries"));
     const PowerDiagram diagram = compute_power_diagram(sites, weights);
     const std::vector<int> short_fluid(3, 0);
-    CHECK_THROWS_WITH(vtk_polydata(diagram, sites, {short_fluid, {}, {}, {}}), Contains("fluid has 3 entries for 10 cells"));
+    CHECK_THROWS_WITH(vtk_polydata(diagram, sites, {short_fluid, {}, {}, {}, {}}), Contains("fluid has 3 entries for 10 cells"));
 }
 
 TEST_CASE("vtk_collection lists the series in order, escaping file names", "[vtk]") {
@@ -175,8 +220,8 @@ TEST_CASE("binary VTK files hold the ASCII files' values bit for bit, cells and 
         velocity[i] = {random.uniform(-1.0, 1.0), random.uniform(-1.0, 1.0)};
         pressure[i] = weights[i] * 50.0;
     }
-    const std::string cells_ascii = vtk_polydata(diagram, sites, {fluid, weights, pressure, velocity});
-    const std::string cells_binary = vtk_polydata(diagram, sites, {fluid, weights, pressure, velocity}, VtkEncoding::binary);
+    const std::string cells_ascii = vtk_polydata(diagram, sites, {fluid, weights, pressure, velocity, {}});
+    const std::string cells_binary = vtk_polydata(diagram, sites, {fluid, weights, pressure, velocity, {}}, VtkEncoding::binary);
     CHECK(cells_binary.size() < cells_ascii.size());
     for (const char* name : {"Points", "connectivity", "offsets", "particle", "area", "fluid", "weight", "pressure", "velocity"}) {
         INFO(name);

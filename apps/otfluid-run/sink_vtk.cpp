@@ -8,6 +8,7 @@
 #include "otfluid/error.hpp"
 #include "otfluid/files.hpp"
 #include "otfluid/format.hpp"
+#include "otfluid/scene.hpp"
 #include "otfluid/vtk.hpp"
 #include "output_sink.hpp"
 #include "run_folder.hpp"
@@ -30,7 +31,9 @@ struct VtkSeries {
 
 class VtkSink final : public OutputSink {
 public:
-    VtkSink(const SinkContext& context, const VtkSeries& series) : context_(context), series_(series) {}
+    VtkSink(const SinkContext& context, const VtkSeries& series) : context_(context), series_(series) {
+        for (const otfluid::Shape& shape : context_.scene.obstacles) obstacles_.push_back(otfluid::obstacle_of(shape));
+    }
 
     void open(RunSummary& summary) override {
         create_sink_folder(context_.folder / run_entry::vtk);
@@ -76,6 +79,7 @@ public:
             fields.weight = ot.weights;
             fields.pressure = pressure;
             fields.velocity = state.velocities;
+            fields.obstacles = obstacles_;
             otfluid::write_vtk_polydata(file, ot.diagram, state.positions, fields, encoding);
         } else {
             otfluid::VtkPointFields fields;
@@ -106,6 +110,7 @@ private:
 
     const SinkContext& context_;
     VtkSeries series_;
+    std::vector<otfluid::Obstacle> obstacles_;   // the scene's: cells are drawn cut to the fluid domain
     std::vector<otfluid::VtkTimeStep> steps_;
 };
 

@@ -17,6 +17,7 @@
 
 #include "commands.hpp"
 #include "json_writer.hpp"
+#include "otfluid/cell_outline.hpp"
 #include "otfluid/csv.hpp"
 #include "otfluid/error.hpp"
 #include "otfluid/files.hpp"
@@ -283,8 +284,10 @@ CLI::App* add_solve_command(CLI::App& app, SolveOptions& o) {
     solve->add_option("--out", o.out, "Result CSV: x,y,weight,area,centroid_x,centroid_y,target_area (- for stdout)")
         ->required();
     solve->add_option("--json", o.json, "Also write a JSON summary of the solve to this file (- for stdout)");
-    solve->add_option("--cells", o.cells, "Also write the cells' polygons for ParaView (VTK PolyData, FILE.vtp)")
-        ->type_name("FILE.vtp");
+    solve->add_option("--cells", o.cells,
+                      "Also write the cells' polygons: VTK PolyData for ParaView (FILE.vtp) or a CSV table of their "
+                      "vertices (FILE.csv: particle,piece,x,y)")
+        ->type_name("FILE.vtp|FILE.csv");
     return solve;
 }
 
@@ -299,8 +302,11 @@ int run_solve(const SolveOptions& options) {
             fs::weakly_canonical(fs::absolute(options.json), error).lexically_normal())
         throw Error("--out " + options.out + " and --json " + options.json + " name the same file");
     if (!options.cells.empty()) {
-        if (options.cells == "-" || fs::path(options.cells).extension() != ".vtp")
-            throw Error("--cells " + options.cells + ": give a file ending in .vtp (VTK PolyData, docs/output-formats.md)");
+        const fs::path extension = fs::path(options.cells).extension();
+        if (options.cells == "-" || (extension != ".vtp" && extension != ".csv"))
+            throw Error("--cells " + options.cells +
+                        ": give a file ending in .vtp (VTK PolyData) or .csv (the polygons' vertices), "
+                        "docs/output-formats.md");
         check_output_file("--cells", options.cells);
     }
     SolveInput in = read_input(options);
@@ -329,9 +335,13 @@ int run_solve(const SolveOptions& options) {
     }
     if (finite && !options.cells.empty()) {
         try {
-            otfluid::VtkCellFields fields;
-            fields.weight = result.weights;
-            otfluid::write_vtk_polydata(options.cells, result.diagram, in.sites, fields);
+            if (fs::path(options.cells).extension() == ".csv") {
+                otfluid::write_file_atomically(options.cells, otfluid::cell_polygons_csv(result.diagram, in.sites));
+            } else {
+                otfluid::VtkCellFields fields;
+                fields.weight = result.weights;
+                otfluid::write_vtk_polydata(options.cells, result.diagram, in.sites, fields);
+            }
         } catch (const Error& e) {
             std::cerr << "otfluid-run solve: " << e.what() << "\n";
             code = exit_failed;

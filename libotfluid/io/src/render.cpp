@@ -15,6 +15,7 @@
 #include <string_view>
 #include <utility>
 
+#include "otfluid/cell_outline.hpp"
 #include "otfluid/files.hpp"
 #include "otfluid/error.hpp"
 
@@ -84,17 +85,6 @@ struct Disk {
     Vec2 centre;
     double radius = 0.0;
 };
-
-// The counter-clockwise angle swept from `from` to `to` around `centre`, in (0, 2π]; a full turn when the
-// two points coincide (a cell that is a whole disk has one vertex and one arc).
-double arc_sweep(Vec2 centre, Vec2 from, Vec2 to) {
-    const double a = std::atan2(from.y - centre.y, from.x - centre.x);
-    double sweep = std::atan2(to.y - centre.y, to.x - centre.x) - a;
-    constexpr double turn = 2.0 * std::numbers::pi;
-    while (sweep <= 0.0) sweep += turn;
-    while (sweep > turn) sweep -= turn;
-    return sweep;
-}
 
 struct Bounds {
     double min_x = std::numeric_limits<double>::infinity();

@@ -1,6 +1,5 @@
-// VTK XML PolyData and .pvd collections (vtk.hpp). A cell's boundary is its list of pieces: straight pieces
-// contribute their start vertex, arcs their start vertex and the points sampled along them, so the polygon
-// has the cell's area up to the arc sampling.
+// VTK XML PolyData and .pvd collections (vtk.hpp). A cell's polygons are its outline (cell_outline.hpp):
+// straight pieces and sampled arcs, cut to the fluid domain where obstacles meet it.
 #include "otfluid/vtk.hpp"
 
 #include <bit>
@@ -12,6 +11,7 @@
 #include <string>
 #include <string_view>
 
+#include "otfluid/cell_outline.hpp"
 #include "otfluid/error.hpp"
 #include "otfluid/files.hpp"
 #include "otfluid/format.hpp"
@@ -25,32 +25,6 @@ void check_size(std::span<const T> values, std::size_t cells, const char* what) 
     if (!values.empty() && values.size() != cells)
         throw Error(std::string("VTK output: ") + what + " has " + std::to_string(values.size()) + " entries for " +
                     count_text(static_cast<long>(cells), "cell"));
-}
-
-// The counter-clockwise angle from `from` to `to` about `centre`, in (0, 2π] (a whole disk: one vertex, 2π).
-double sweep(Vec2 centre, Vec2 from, Vec2 to) {
-    double angle = std::atan2(to.y - centre.y, to.x - centre.x) - std::atan2(from.y - centre.y, from.x - centre.x);
-    while (angle <= 0.0) angle += 2.0 * std::numbers::pi;
-    return angle;
-}
-
-// The polygon of one cell: its vertices, arcs sampled with chords of at most vtk_max_arc_angle.
-void append_polygon(const Cell& cell, Vec2 site, std::vector<Vec2>& points) {
-    const std::size_t n = cell.boundary.size();
-    for (std::size_t k = 0; k < n; ++k) {
-        const Vec2 from = cell.boundary[k].start;
-        points.push_back(from);
-        if (cell.boundary[k].neighbour != arc_edge) continue;
-        const Vec2 to = cell.boundary[(k + 1) % n].start;
-        const double span = sweep(site, from, to);
-        const int pieces = static_cast<int>(std::ceil(span / vtk_max_arc_angle));
-        const double radius = norm(from - site);
-        const double start = std::atan2(from.y - site.y, from.x - site.x);
-        for (int p = 1; p < pieces; ++p) {
-            const double angle = start + span * p / pieces;
-            points.push_back(site + radius * Vec2{std::cos(angle), std::sin(angle)});
-        }
-    }
 }
 
 // `text` as an XML attribute value, quotes included.
@@ -168,9 +142,11 @@ std::string vtk_polydata(const PowerDiagram& diagram, std::span<const Vec2> site
         if (cell.empty()) continue;
         if (cell.boundary.empty())
             throw Error("VTK output: cell " + std::to_string(i) + " has no boundary (build the diagram with keep_boundaries)");
-        append_polygon(cell, sites[i], points);
-        offsets.push_back(static_cast<std::int64_t>(points.size()));
-        cells.push_back(static_cast<std::int64_t>(i));
+        for (const std::vector<Vec2>& piece : outline_outside_obstacles(cell_outline(cell, sites[i]), fields.obstacles)) {
+            points.insert(points.end(), piece.begin(), piece.end());
+            offsets.push_back(static_cast<std::int64_t>(points.size()));
+            cells.push_back(static_cast<std::int64_t>(i));
+        }
     }
 
     DataArrays arrays(encoding);

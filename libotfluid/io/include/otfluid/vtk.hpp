@@ -1,4 +1,4 @@
-// ParaView (VTK) output: the cells of a diagram as VTK XML PolyData (.vtp), one polygon per non-empty cell
+// ParaView (VTK) output: the cells of a diagram as VTK XML PolyData (.vtp), one polygon per non-empty cell (cut by obstacles: several)
 // with its free-surface arcs sampled, and per-cell fields; the particles as a point cloud (.vtp of vertices
 // with per-point fields); and the .pvd collection that makes a time series of them. Data in ASCII or, for
 // smaller files that load without parsing, appended raw binary. Format: docs/output-formats.md,
@@ -32,15 +32,13 @@ struct VtkCellFields {
     std::span<const double> weight;
     std::span<const double> pressure;
     std::span<const Vec2> velocity;
+    std::span<const Obstacle> obstacles;   // those the diagram was cut by: each cell's polygon is cut to match
 };
 
-// The largest angle one chord of a sampled arc spans: the polygon stays within r (1 − cos(π/64)) ≈ 1.2e-3 r
-// of the true arc.
-inline constexpr double vtk_max_arc_angle = 3.141592653589793 / 32.0;
-
-// The diagram's non-empty cells as a .vtp document (ASCII, doubles in shortest round-trip form). Each cell's
-// boundary must have been kept (DiagramDef::keep_boundaries); `sites` (one per cell) are the centres of its
-// arcs. Cell data: `particle` (the cell's index), `area`, and the fields given. Throws otfluid::Error on
+// The diagram's non-empty cells as a .vtp document: one polygon per cell, arcs sampled (cell_outline.hpp),
+// several convex polygons for a cell that an obstacle cuts. Each cell's boundary must have been kept
+// (DiagramDef::keep_boundaries); `sites` (one per cell) are the centres of its arcs. Cell data, per polygon:
+// `particle` (the cell's index), `area` (the whole cell's), and the fields given. Throws otfluid::Error on
 // mismatched sizes or a non-empty cell without a boundary.
 std::string vtk_polydata(const PowerDiagram& diagram, std::span<const Vec2> sites, const VtkCellFields& fields,
                          VtkEncoding encoding = VtkEncoding::ascii);
