@@ -323,6 +323,34 @@ if panels or ghost:
                "packed hexagonally, where a fluid at zero pressure ends (A4).\n\n"
                "![fluid fraction](img/validation_fluid_fraction.png)\n")
 
+# --- Archimedes -----------------------------------------------------------------------------------------
+arch = read("archimedes.csv")
+arch_series = read("archimedes_series.csv")
+if arch:
+    out.append("### Archimedes: a block held under water (V7)\n")
+    out.append(table(["N", "ε", "dt", "set-up s", "wall s", "mean F_x / ρgA", "mean F_y error", "spread of F_y / ρgA",
+                      "KE/PE at the end"],
+                     [[r["particles"], g(r["epsilon"]), g(r["dt"]), g(r["setup_seconds"]), g(r["seconds"]),
+                       pct(r["force_x_relative"]), pct(r["force_y_error"]), g(r["force_y_spread"]),
+                       g(r["kinetic_ratio"])] for r in arch]))
+    if len(arch) > 1:
+        out.append(f"\n|Mean force error| against N: order {order(arch, 'force_y_error'):.2f} in N.\n")
+    for r in arch:
+        speed.append(("archimedes", f"N={r['particles']}", num(r, "setup_seconds") + num(r, "seconds"),
+                      max(abs(num(r, "force_y_error")), 1e-16)))
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
+    groups = defaultdict(list)
+    for r in arch_series:
+        groups[int(r["particles"])].append(r)
+    buoyancy = 9.81 * 0.02
+    for n, rows in sorted(groups.items()):
+        t = [num(r, "time") for r in rows]
+        ax[0].plot(t, [num(r, "force_y") / buoyancy for r in rows], lw=0.6, label=f"N={n}")
+        ax[1].plot(t, [num(r, "force_x") / buoyancy for r in rows], lw=0.6, label=f"N={n}")
+    ax[0].axhline(1.0, color="black", lw=0.8, ls="--", label="ρgA")
+    two_panels(fig, ax, ("t [s]", "F_y / ρgA", "Archimedes: the vertical force"),
+               ("t [s]", "F_x / ρgA", "the horizontal force (0 at rest)"), "validation_archimedes.png", "Archimedes")
+
 # --- stability maps -------------------------------------------------------------------------------------
 stab = read("stability.csv")
 CLASSES = ["stable", "interior_air", "energy_growth", "solver_failure", "left_box"]
@@ -353,7 +381,7 @@ if stab:
 # --- speed against accuracy -----------------------------------------------------------------------------
 if speed:
     cases = sorted({s[0] for s in speed})
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7.5))
+    fig, axes = plt.subplots((len(cases) + 2) // 3, 3, figsize=(13, 3.75 * ((len(cases) + 2) // 3)), squeeze=False)
     for ax, case in zip(axes.flat, cases):
         pts = [s for s in speed if s[0] == case]
         for label, seconds, error in [(s[1], s[2], s[3]) for s in pts]:
@@ -374,7 +402,7 @@ if speed:
     save(fig, "validation_speed_accuracy.png")
     out.append("### Speed against accuracy\n\nEach case's error (free fall: centre of mass; hydrostatic: face-pressure "
                "RMS; Taylor–Green: position error; Rayleigh–Taylor: |σ error|; elliptical drop: |b error|; dam break: "
-               "shifted RMS ΔT) against the run's wall time on this 2-core machine (shared, so times are noisy): circles "
+               "shifted RMS ΔT; Archimedes: |mean force error|) against the run's wall time on this 2-core machine (shared, so times are noisy): circles "
                "Newton at 10⁻⁶, triangles down 10⁻⁴, up 10⁻⁸ (10⁻¹⁰), squares L-BFGS, diamonds the clipper.\n\n"
                "![speed against accuracy](img/validation_speed_accuracy.png)\n")
 
