@@ -7,5 +7,5 @@ add_subdirectory(examples)
 install(DIRECTORY "${PROJECT_SOURCE_DIR}/docs/" DESTINATION "${CMAKE_INSTALL_DOCDIR}" FILES_MATCHING PATTERN "*.md" PATTERN "*.png")
 install(FILES "${PROJECT_SOURCE_DIR}/README.md" DESTINATION "${CMAKE_INSTALL_DOCDIR}")
 install(DIRECTORY "${PROJECT_SOURCE_DIR}/scenes/" DESTINATION "${CMAKE_INSTALL_DATADIR}/otfluid/scenes")
-install(FILES examples/first_diagram.cpp examples/first_simulation.cpp
+install(FILES examples/first_diagram.cpp examples/first_simulation.cpp examples/obstacle_and_probes.cpp
         DESTINATION "${CMAKE_INSTALL_DATADIR}/otfluid/examples")

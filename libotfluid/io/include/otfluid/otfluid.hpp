@@ -10,3 +10,4 @@
 #include "otfluid/state_io.hpp"
 #include "otfluid/render.hpp"
 #include "otfluid/vtk.hpp"
+#include "otfluid/cell_outline.hpp"
