@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <string>
+#include <vector>
 
 #include "otfluid/error.hpp"
 #include "otfluid/scene.hpp"
@@ -103,8 +104,6 @@ TEST_CASE("bad obstacles and probes are refused, naming the key", "[scene][obsta
                                                                   Contains("fluid.0.region.0"));
     CHECK_THAT(error_of(base, {"obstacle.0.max=[1.2, 0.2]"}), Contains("obstacle.0") && Contains("out of the box"));
     CHECK_THAT(error_of(base, {"obstacle.0.max=[0.5, 0.2]"}), Contains("obstacle.0") && Contains("empty or inverted"));
-    CHECK_THAT(error_of(base + "[[obstacle]]\nshape = \"disk\"\ncentre = [0.8, 0.6]\nradius = 0.1\n"),
-               Contains("obstacle.1") && Contains("no free surface"));
     CHECK_THAT(error_of(base + "[[obstacle]]\nshape = \"rectangle\"\nmin = [0.65, 0.1]\nmax = [0.9, 0.3]\n"),
                Contains("obstacle.1") && Contains("overlaps the obstacle"));
     CHECK_THAT(error_of(base + "[[obstacle]]\nshape = \"disk\"\ncentre = [0.8, 0.6]\n"), Contains("missing key radius"));
@@ -124,4 +123,94 @@ TEST_CASE("bad obstacles and probes are refused, naming the key", "[scene][obsta
     CHECK_THAT(error_of(base + "[[probe]]\nkind = \"height\"\nname = \"h2\"\nstation = 0.5\npoint = [0.1, 0.1]\n"),
                Contains("unknown key probe.5.point"));
     CHECK_THAT(error_of(base, {"fluid.0.layout=\"hydrostatic\""}), Contains("fluid.0.layout") && Contains("[[obstacle]]"));
+}
+
+namespace {
+
+const std::string ramp = base + R"(
+[[obstacle]]
+shape = "polygon"
+vertices = [[0.75, 0.0], [1.0, 0.0], [1.0, 0.25]]
+)";
+
+}  // namespace
+
+TEST_CASE("polygon obstacles are read, written back equal and reach the stepper as themselves", "[scene][obstacles]") {
+    const SceneDef scene = parse_scene(ramp, "ramp.toml", std::vector<std::string>{"simulation.epsilon=0.03"});
+    REQUIRE(scene.obstacles.size() == 2);
+    REQUIRE(scene.obstacles[1].kind == Shape::Kind::polygon);
+    CHECK(scene.obstacles[1].vertices == std::vector<Vec2>{{0.75, 0.0}, {1.0, 0.0}, {1.0, 0.25}});
+    CHECK(parse_scene(to_toml(scene), "again.toml") == scene);
+    const StepperDef def = make_stepper_def(scene);
+    REQUIRE(def.obstacles.size() == 2);
+    CHECK(def.obstacles[1] == Obstacle::polygon({{0.75, 0.0}, {1.0, 0.0}, {1.0, 0.25}}));
+    CHECK(scene.domain_area() == Approx(1.0 - 0.02 - 0.25 * 0.25 / 2.0).epsilon(1e-15));
+    // An override replaces the vertices; the key list names the key.
+    const SceneDef moved = parse_scene(ramp, "ramp.toml", std::vector<std::string>{"obstacle.1.vertices=[[0.8, 0.0], [1.0, 0.0], [1.0, 0.2]]"});
+    CHECK(moved.obstacles[1].vertices.front() == Vec2{0.8, 0.0});
+    bool listed = false;
+    for (const SceneKey& key : scene_keys()) listed = listed || key.key == "obstacle.N.vertices";
+    CHECK(listed);
+}
+
+TEST_CASE("bad polygons are refused, naming the key and the vertex", "[scene][obstacles]") {
+    CHECK_THAT(error_of(ramp, {"obstacle.1.vertices=[[0.75, 0.0], [1.0, 0.0]]"}),
+               Contains("obstacle.1.vertices") && Contains("at least 3 vertices"));
+    CHECK_THAT(error_of(ramp, {"obstacle.1.vertices=[[0.75, 0.0], [1.0, 0.25], [1.0, 0.0]]"}),
+               Contains("obstacle.1") && Contains("convex counter-clockwise"));
+    CHECK_THAT(error_of(ramp, {"obstacle.1.vertices=[[0.8, 0.0], [1.0, 0.0], [0.9, 0.05], [1.0, 0.2]]"}),
+               Contains("obstacle.1") && Contains("convex counter-clockwise"));
+    CHECK_THAT(error_of(ramp, {"obstacle.1.vertices=[[0.75, 0.0], [1.2, 0.0], [1.0, 0.25]]"}),
+               Contains("obstacle.1") && Contains("out of the box"));
+    CHECK_THAT(error_of(ramp, {"obstacle.1.vertices=[[0.0, 0.3], [0.5, 0.3], [0.2, 0.6]]"}),
+               Contains("obstacle.1") && Contains("overlaps") && Contains("fluid.0.region.0"));
+    CHECK_THAT(error_of(ramp, {"obstacle.1.vertices=[[0.65, 0.1], [0.9, 0.1], [0.8, 0.4]]"}),
+               Contains("obstacle.1") && Contains("overlaps the obstacle"));
+    CHECK_THAT(error_of(ramp, {"obstacle.1.vertices=[[0.75, 0.0], 1.0, [1.0, 0.25]]"}),
+               Contains("obstacle.1.vertices") && Contains("[x, y]"));
+    CHECK_THAT(error_of(ramp, {"obstacle.1.vertices=[[0.75, 0.0], [1.0, nan], [1.0, 0.25]]"}),
+               Contains("obstacle.1.vertices") && Contains("finite"));
+    CHECK_THAT(error_of(base + "[[obstacle]]\nshape = \"polygon\"\n"), Contains("missing key vertices"));
+}
+
+TEST_CASE("a polygon region fills with particles inside it, as a disk or a rectangle does", "[scene][obstacles]") {
+    const std::string wedge = R"(
+name = "wedge"
+[simulation]
+epsilon = 0.03
+[[fluid]]
+particles = 300
+region = [{ shape = "polygon", vertices = [[0.0, 0.0], [0.6, 0.0], [0.0, 0.6]] }]
+)";
+    const SceneDef scene = parse_scene(wedge, "wedge.toml");
+    CHECK(scene.fluid_volume() == Approx(0.18).epsilon(1e-15));
+    CHECK(parse_scene(to_toml(scene), "again.toml") == scene);
+    const Simulation simulation = make_simulation(scene);
+    REQUIRE(simulation.state.positions.size() == 300);
+    for (const Vec2 p : simulation.state.positions) CHECK(scene.fluids[0].region[0].contains(p));
+    CHECK_THAT(error_of(wedge, {"fluid.0.region.0.vertices=[[0.0, 0.0], [0.0, 0.6], [0.6, 0.0]]"}),
+               Contains("fluid.0.region.0") && Contains("convex counter-clockwise"));
+}
+
+TEST_CASE("with a free surface a disk obstacle is computed as its polygon of equal area", "[scene][obstacles]") {
+    const SceneDef scene =
+        parse_scene(base + "[[obstacle]]\nshape = \"disk\"\ncentre = [0.8, 0.6]\nradius = 0.1\n", "disk.toml",
+                    std::vector<std::string>{"simulation.epsilon=0.03"});
+    REQUIRE(scene.free_surface());
+    const StepperDef def = make_stepper_def(scene);
+    REQUIRE(def.obstacles.size() == 2);
+    const Obstacle& disk = def.obstacles[1];
+    REQUIRE(disk.kind == Obstacle::Kind::polygon);
+    CHECK(disk.vertices.size() == static_cast<std::size_t>(disk_obstacle_sides));
+    CHECK_THAT(disk.area(), Catch::Matchers::WithinRel(3.141592653589793 * 0.01, 1e-13));
+    CHECK(disk.contains({0.8, 0.6}));
+    // Equal area puts the corners ρ = r (2π / (n sin(2π/n)))^½ = 1.0002008 r from the centre, one of them
+    // straight above it.
+    CHECK(disk.contains({0.8, 0.70001}));
+    CHECK_FALSE(disk.contains({0.8, 0.70003}));
+    Simulation simulation = make_simulation(scene);
+    Stepper stepper(simulation.stepper, simulation.state);
+    REQUIRE(stepper.initial_report().ok());
+    for (int k = 0; k < 5; ++k) REQUIRE(stepper.step().ok());
+    for (const Vec2 p : stepper.state().positions) CHECK_FALSE(disk.contains(p));
 }

@@ -169,7 +169,7 @@ otfluid::RenderDef frame_look(const otfluid::SceneDef& scene) {
     render.image_size = scene.output.image_size;
     render.cell_edges = draws_cell_edges(scene);
     render.style = scene.output.render;
-    for (const otfluid::Shape& shape : scene.obstacles) render.obstacles.push_back(otfluid::obstacle_of(shape));
+    render.obstacles = otfluid::computed_obstacles(scene);   // as the cells are cut
     render.shade_by_speed = scene.output.shade_by_speed;
     render.max_speed = shading_speed(scene);
     return render;

@@ -31,9 +31,8 @@ struct VtkSeries {
 
 class VtkSink final : public OutputSink {
 public:
-    VtkSink(const SinkContext& context, const VtkSeries& series) : context_(context), series_(series) {
-        for (const otfluid::Shape& shape : context_.scene.obstacles) obstacles_.push_back(otfluid::obstacle_of(shape));
-    }
+    VtkSink(const SinkContext& context, const VtkSeries& series)
+        : context_(context), series_(series), obstacles_(otfluid::computed_obstacles(context.scene)) {}
 
     void open(RunSummary& summary) override {
         create_sink_folder(context_.folder / run_entry::vtk);

@@ -4,6 +4,7 @@
 #include "otfluid/geometry.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <numbers>
 
 namespace otfluid {
@@ -253,22 +254,61 @@ void detail::intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 centre, 
     return;
 }
 
+namespace {
+
+// The distance of p inside side k of a convex counter-clockwise polygon (negative outside it).
+double inside_side(std::span<const Vec2> polygon, std::size_t k, Vec2 p) {
+    const Vec2 a = polygon[k];
+    const Vec2 e = polygon[(k + 1) % polygon.size()] - a;
+    return cross(e, p - a) / norm(e);
+}
+
+}  // namespace
+
 double Shape::area() const {
-    return kind == Kind::disk ? std::numbers::pi * radius * radius : rectangle.area();
+    switch (kind) {
+        case Kind::disk: return std::numbers::pi * radius * radius;
+        case Kind::rectangle: return rectangle.area();
+        case Kind::polygon: return vertices.size() < 3 ? 0.0 : polygon_area(vertices);
+    }
+    return 0.0;
 }
 
 bool Shape::contains(Vec2 p) const {
-    return kind == Kind::disk ? squared_norm(p - centre) <= radius * radius : rectangle.contains(p);
+    switch (kind) {
+        case Kind::disk: return squared_norm(p - centre) <= radius * radius;
+        case Kind::rectangle: return rectangle.contains(p);
+        case Kind::polygon:
+            if (vertices.size() < 3) return false;
+            for (std::size_t k = 0; k < vertices.size(); ++k)
+                if (inside_side(vertices, k, p) < 0.0) return false;
+            return true;
+    }
+    return false;
 }
 
 Box Shape::bounds() const {
     if (kind == Kind::rectangle) return rectangle;
+    if (kind == Kind::polygon) {
+        if (vertices.empty()) return Box{centre, centre};
+        Box b{vertices.front(), vertices.front()};
+        for (const Vec2 v : vertices) {
+            b.min = {std::min(b.min.x, v.x), std::min(b.min.y, v.y)};
+            b.max = {std::max(b.max.x, v.x), std::max(b.max.y, v.y)};
+        }
+        return b;
+    }
     return Box{centre - Vec2{radius, radius}, centre + Vec2{radius, radius}};
 }
 
 bool operator==(const Shape& a, const Shape& b) {
     if (a.kind != b.kind) return false;
-    return a.kind == Shape::Kind::disk ? a.centre == b.centre && a.radius == b.radius : a.rectangle == b.rectangle;
+    switch (a.kind) {
+        case Shape::Kind::disk: return a.centre == b.centre && a.radius == b.radius;
+        case Shape::Kind::rectangle: return a.rectangle == b.rectangle;
+        case Shape::Kind::polygon: return a.vertices == b.vertices;
+    }
+    return false;
 }
 
 void keep_inside(const Shape& shape, Vec2& p) {
@@ -276,6 +316,23 @@ void keep_inside(const Shape& shape, Vec2& p) {
     if (shape.kind == Shape::Kind::rectangle) {
         const Box& r = shape.rectangle;
         p = {std::clamp(p.x, r.min.x, r.max.x), std::clamp(p.y, r.min.y, r.max.y)};
+        return;
+    }
+    if (shape.kind == Shape::Kind::polygon) {
+        // The nearest point of the boundary, moved a rounding error towards the centroid (inside).
+        const std::vector<Vec2>& v = shape.vertices;
+        if (v.size() < 3) return;
+        Vec2 nearest = v[0];
+        double best = std::numeric_limits<double>::infinity();
+        for (std::size_t k = 0; k < v.size(); ++k) {
+            const Vec2 a = v[k];
+            const Vec2 d = v[(k + 1) % v.size()] - a;
+            const double t = std::clamp(dot(p - a, d) / dot(d, d), 0.0, 1.0);
+            const Vec2 q = a + t * d;
+            if (squared_norm(p - q) < best) best = squared_norm(p - q), nearest = q;
+        }
+        const Vec2 centre = polygon_centroid(v);
+        p = nearest + 1e-12 * (centre - nearest);
         return;
     }
     const Vec2 offset = p - shape.centre;

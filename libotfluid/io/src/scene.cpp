@@ -59,7 +59,32 @@ double SceneDef::domain_area() const {
 bool SceneDef::free_surface() const { return fluid_volume() < domain_area() * (1.0 - 1e-12); }
 
 Obstacle obstacle_of(const Shape& shape) {
-    return shape.kind == Shape::Kind::disk ? Obstacle::disk(shape.centre, shape.radius) : Obstacle::rectangle(shape.rectangle);
+    switch (shape.kind) {
+        case Shape::Kind::disk: return Obstacle::disk(shape.centre, shape.radius);
+        case Shape::Kind::rectangle: return Obstacle::rectangle(shape.rectangle);
+        case Shape::Kind::polygon: return Obstacle::polygon(shape.vertices);
+    }
+    return Obstacle::rectangle(shape.rectangle);
+}
+
+std::vector<Obstacle> computed_obstacles(const SceneDef& scene) {
+    std::vector<Obstacle> obstacles;
+    const bool free_surface = scene.free_surface();
+    for (const Shape& shape : scene.obstacles) {
+        if (shape.kind != Shape::Kind::disk || !free_surface) {
+            obstacles.push_back(obstacle_of(shape));
+            continue;
+        }
+        // n sides of circumradius ρ hold n ρ² sin(2π/n) / 2 = π r².
+        const int n = disk_obstacle_sides;
+        const double turn = 2.0 * std::numbers::pi / n;
+        const double circumradius = shape.radius * std::sqrt(2.0 * std::numbers::pi / (n * std::sin(turn)));
+        std::vector<Vec2> vertices;
+        for (int k = 0; k < n; ++k)
+            vertices.push_back(shape.centre + circumradius * Vec2{std::cos(k * turn), std::sin(k * turn)});
+        obstacles.push_back(Obstacle::polygon(std::move(vertices)));
+    }
+    return obstacles;
 }
 
 long SceneDef::particle_count() const {
@@ -80,6 +105,9 @@ namespace {
 std::string shape_text(const Shape& shape) {
     if (shape.kind == Shape::Kind::disk)
         return "disk (centre " + vec_text(shape.centre) + ", radius " + format_number(shape.radius) + ")";
+    if (shape.kind == Shape::Kind::polygon)
+        return "polygon of " + std::to_string(shape.vertices.size()) + " vertices" +
+               (shape.vertices.empty() ? std::string() : " from " + vec_text(shape.vertices.front()));
     return "rectangle " + vec_text(shape.rectangle.min) + "–" + vec_text(shape.rectangle.max);
 }
 
@@ -178,6 +206,9 @@ private:
             (!(shape.rectangle.width() > 0.0) || !(shape.rectangle.height() > 0.0)))
             fail_about(key, "empty or inverted rectangle " + vec_text(shape.rectangle.min) + "–" +
                                 vec_text(shape.rectangle.max));
+        if (shape.kind == Shape::Kind::polygon)
+            if (const std::string why = obstacle_violation(obstacle_of(shape), scene_.box, tolerance()); !why.empty())
+                fail_about(key, "the " + shape_text(shape) + ": " + why);
         // An area that underflows to 0 or overflows to infinity (a radius of 1e-200 or 1e200) could not
         // share particles by area, nor be filled by them.
         const double area = shape.area();
@@ -195,6 +226,8 @@ private:
     // Overlap means more than a rounding error of common depth: touching shapes are allowed.
     bool overlap(const Shape& a, const Shape& b) const {
         const double t = tolerance();
+        if (a.kind == Shape::Kind::polygon || b.kind == Shape::Kind::polygon)
+            return obstacles_overlap(obstacle_of(a), obstacle_of(b), t);
         if (a.kind == Shape::Kind::disk && b.kind == Shape::Kind::disk)
             return a.radius + b.radius - norm(a.centre - b.centre) > t;
         if (a.kind == Shape::Kind::rectangle && b.kind == Shape::Kind::rectangle) {
@@ -258,14 +291,10 @@ private:
                      "the hydrostatic layout cannot be combined with [[obstacle]]; use \"relaxed\" or \"lattice\"");
     }
 
-    // Fluids start outside the obstacles; disk obstacles need a fluid that fills the domain.
+    // Fluids start outside the obstacles.
     void check_fluids_clear_of_obstacles() const {
         for (std::size_t k = 0; k < scene_.obstacles.size(); ++k) {
             const Shape& obstacle = scene_.obstacles[k];
-            if (obstacle.kind == Shape::Kind::disk && scene_.free_surface())
-                fail_about(obstacle_key(k), "the obstacle " + shape_text(obstacle) +
-                                                ": disk obstacles need fluids that fill the box less the obstacles "
-                                                "(no free surface); with air, use a rectangle");
             for (std::size_t f = 0; f < scene_.fluids.size(); ++f) {
                 for (std::size_t s = 0; s < scene_.fluids[f].region.size(); ++s)
                     if (overlap(scene_.fluids[f].region[s], obstacle))
@@ -430,9 +459,13 @@ std::vector<SceneKey> scene_keys() {
     Shape rectangle;
     rectangle.kind = Shape::Kind::rectangle;
     list_keys(keys, "fluid.N.region.M", rectangle, false);
+    Shape polygon;
+    polygon.kind = Shape::Kind::polygon;
+    list_keys(keys, "fluid.N.region.M", polygon, false);
     keys.push_back({"obstacle.N.shape", "string", "", names_text<Shape::Kind>()});
     list_keys(keys, "obstacle.N", disk, false);
     list_keys(keys, "obstacle.N", rectangle, false);
+    list_keys(keys, "obstacle.N", polygon, false);
     keys.push_back({"probe.N.kind", "string", "", names_text<ProbeKind>()});
     for (const ProbeKind kind : {ProbeKind::front, ProbeKind::height, ProbeKind::pressure, ProbeKind::wall_force,
                                  ProbeKind::obstacle_force}) {
@@ -602,7 +635,7 @@ StepperDef stepper_def_of(const SceneDef& scene) {
     stepper.free_surface = scene.free_surface();
     static_cast<DynamicsDef&>(stepper) = scene.simulation;   // [simulation] is the stepper's own definition
     stepper.solver = scene.solver;
-    for (const Shape& shape : scene.obstacles) stepper.obstacles.push_back(obstacle_of(shape));
+    stepper.obstacles = computed_obstacles(scene);
     return stepper;
 }
 

@@ -15,6 +15,7 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <vector>
 
 #include "otfluid/format.hpp"
 #include "otfluid/names.hpp"
@@ -47,6 +48,7 @@ struct Expressions {};  // a velocity's two components parse and evaluate (mupar
 struct BuiltIn {};      // a linear solver this build of otfluid has (ot_solver.hpp, built_in)
 struct NonZero {};      // a finite vector other than [0, 0]
 struct ProbeName {};    // a metrics.csv column name: letters, digits and '_', starting with a letter
+struct Vertices {};     // a polygon's: at least 3 finite points (convex and counter-clockwise: scene.cpp)
 
 inline std::string limit_text(NoLimit) { return ""; }
 inline std::string limit_text(Finite) { return "finite"; }
@@ -66,6 +68,7 @@ inline std::string limit_text(Expressions) { return "numbers or expressions in x
 inline std::string limit_text(BuiltIn) { return ""; }   // the key list shows the choices instead
 inline std::string limit_text(NonZero) { return "finite, not [0, 0]"; }
 inline std::string limit_text(ProbeName) { return "letters, digits and _, from a letter"; }
+inline std::string limit_text(Vertices) { return "at least 3, finite, convex, counter-clockwise"; }
 
 template <class T>
 std::string violation(const T&, NoLimit) { return {}; }
@@ -112,6 +115,12 @@ inline std::string violation(Vec2 v, NonZero) {
     if (!std::isfinite(v.x) || !std::isfinite(v.y)) return "must be finite";
     return v.x != 0.0 || v.y != 0.0 ? "" : "must not be [0, 0]";
 }
+inline std::string violation(const std::vector<Vec2>& v, Vertices) {
+    if (v.size() < 3) return "a polygon needs at least 3 vertices, it has " + std::to_string(v.size());
+    for (const Vec2 p : v)
+        if (!std::isfinite(p.x) || !std::isfinite(p.y)) return "must be finite";
+    return "";
+}
 inline std::string violation(const std::string& v, ProbeName) {
     const auto word = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_'; };
     const bool letter_first = !v.empty() && ((v[0] >= 'a' && v[0] <= 'z') || (v[0] >= 'A' && v[0] <= 'Z'));
@@ -128,6 +137,11 @@ std::string toml_value(T v) { return std::to_string(v); }
 inline std::string toml_value(bool v) { return v ? "true" : "false"; }
 inline std::string toml_value(const std::string& v) { return quoted_string(v); }
 inline std::string toml_value(Vec2 v) { return vec_text(v); }
+inline std::string toml_value(const std::vector<Vec2>& points) {
+    std::string text = "[";
+    for (std::size_t k = 0; k < points.size(); ++k) text += (k ? ", " : "") + vec_text(points[k]);
+    return text + "]";
+}
 template <NamedEnum E>
 std::string toml_value(E v) { return quoted_string(to_string(v)); }
 // A component that reads back as the same number is written as one, any other as a string.
@@ -142,6 +156,7 @@ std::string toml_type(T) { return "integer"; }
 inline std::string toml_type(bool) { return "boolean"; }
 inline std::string toml_type(const std::string&) { return "string"; }
 inline std::string toml_type(Vec2) { return "[x, y]"; }
+inline std::string toml_type(const std::vector<Vec2>&) { return "array of [x, y]"; }
 inline std::string toml_type(const VelocityDef&) { return "[x, y]"; }
 template <NamedEnum E>
 std::string toml_type(E) { return "string"; }
@@ -256,9 +271,11 @@ void visit_fields(Def& d, Visitor&& v) {
     if (d.kind == Shape::Kind::disk) {
         v("centre", d.centre, Finite{});
         v("radius", d.radius, Positive{});
-    } else {
+    } else if (d.kind == Shape::Kind::rectangle) {
         v("min", d.rectangle.min, Finite{});
         v("max", d.rectangle.max, Finite{});
+    } else {
+        v("vertices", d.vertices, Vertices{});
     }
 }
 

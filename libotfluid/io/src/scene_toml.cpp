@@ -472,6 +472,16 @@ private:
     void read_value(const toml::table& t, std::string_view prefix, std::string_view key, Vec2& out) {
         if (const toml::node* node = lookup(t, prefix, key)) out = vec(dotted(prefix, key), *node);
     }
+    // An array of points, each [x, y] (a polygon's vertices).
+    void read_value(const toml::table& t, std::string_view prefix, std::string_view key, std::vector<Vec2>& out) {
+        const toml::node* node = lookup(t, prefix, key);
+        if (node == nullptr) return;
+        const std::string full = dotted(prefix, key);
+        const toml::array* a = node->as_array();
+        if (a == nullptr) fail(full, *node, "expected an array of points [[x, y], [x, y], …]");
+        out.clear();
+        for (std::size_t k = 0; k < a->size(); ++k) out.push_back(vec(full, *a->get(k)));
+    }
     // Two components, each a number (kept as its shortest text) or an expression string.
     void read_value(const toml::table& t, std::string_view prefix, std::string_view key, VelocityDef& out) {
         const toml::node* node = lookup(t, prefix, key);
@@ -540,7 +550,7 @@ private:
 
     Shape read_shape(const toml::node& node, const std::string& key) {
         const toml::table* t = node.as_table();
-        if (t == nullptr) fail(key, node, "expected a shape table { shape = \"disk\" | \"rectangle\", … }");
+        if (t == nullptr) fail(key, node, "expected a shape table { shape = \"disk\" | \"rectangle\" | \"polygon\", … }");
         locations_[key] = where(key, t->source());
         const toml::node& kind = required(*t, key, "shape");
         Shape shape;

@@ -47,13 +47,14 @@ struct Box {
     friend constexpr bool operator==(const Box&, const Box&) = default;
 };
 
-// One piece of a fluid's region: a disk or an axis-aligned rectangle.
+// One piece of a fluid's region, or an obstacle: a disk, an axis-aligned rectangle or a convex polygon.
 struct Shape {
-    enum class Kind { disk, rectangle };
+    enum class Kind { disk, rectangle, polygon };
     Kind kind = Kind::disk;
     Vec2 centre{0.5, 0.5};   // disk
     double radius = 0.1;     // disk
     Box rectangle;           // rectangle: its keys are min and max
+    std::vector<Vec2> vertices;   // polygon: convex, counter-clockwise, at least 3 (the scene checks it)
 
     double area() const;
     bool contains(Vec2 p) const;  // closed: the boundary belongs to the shape
@@ -62,8 +63,8 @@ struct Shape {
     // Compares the fields the kind uses (a rectangle's centre and radius are ignored, and so on).
     friend bool operator==(const Shape& a, const Shape& b);
 };
-inline constexpr std::array<EnumName<Shape::Kind>, 2> shape_kind_names{
-    {{Shape::Kind::disk, "disk"}, {Shape::Kind::rectangle, "rectangle"}}};
+inline constexpr std::array<EnumName<Shape::Kind>, 3> shape_kind_names{
+    {{Shape::Kind::disk, "disk"}, {Shape::Kind::rectangle, "rectangle"}, {Shape::Kind::polygon, "polygon"}}};
 constexpr std::span<const EnumName<Shape::Kind>> names_of(Shape::Kind) { return shape_kind_names; }
 constexpr std::string_view kind_of(Shape::Kind) { return "shape"; }
 

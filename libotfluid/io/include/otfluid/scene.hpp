@@ -205,8 +205,14 @@ void validate_scene(const SceneDef& scene);
 // schema as a scene's: what `otfluid-run solve` takes. Errors name the override, as parse_scene's do.
 [[nodiscard]] SolverDef parse_solver(std::span<const std::string> overrides);
 
-// An obstacle shape as the core's obstacle: a rectangle as the polygon of its corners, a disk as itself.
+// An obstacle shape as the core's obstacle: a rectangle as the polygon of its corners, a polygon and a disk
+// as themselves.
 Obstacle obstacle_of(const Shape& shape);
+// The scene's obstacles as its stepper computes them: obstacle_of each, except that with a free surface a
+// disk becomes the regular polygon of disk_obstacle_sides sides with the disk's area (a cell cut by its own
+// disk and an obstacle's has no closed form in otfluid/obstacles.hpp; docs/scenes.md, [[obstacle]]).
+inline constexpr int disk_obstacle_sides = 128;
+std::vector<Obstacle> computed_obstacles(const SceneDef& scene);
 
 // Built-in presets (the files under scenes/, compiled in): drop (default), course, dam-break,
 // two-drops, tank, rayleigh-taylor.
