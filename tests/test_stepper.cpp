@@ -4,7 +4,10 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <memory>
+#include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "otfluid/scene.hpp"
@@ -21,9 +24,10 @@ namespace {
 // One particle whose disk lies well inside the box: its cell is that disk, centred on the particle, so
 // the spring vanishes and it falls freely.
 // `dynamics`: the integrator and sub-steps; its dt is replaced by `dt`, its ε by 0.01.
-Stepper lone_particle(Vec2 position, Vec2 velocity, double dt, const DynamicsDef& dynamics = {}) {
+Stepper lone_particle(Vec2 position, Vec2 velocity, double dt, const DynamicsDef& dynamics = {}, BodyForce force = {}) {
     StepperDef def;
     static_cast<DynamicsDef&>(def) = dynamics;
+    def.body_force = std::move(force);
     def.dt = dt;
     def.epsilon = 0.01;
     def.target_areas = {0.01};
@@ -131,6 +135,90 @@ TEST_CASE("adaptive sub-steps keep the free fall in closed form, with each integ
             }
         }
     }
+}
+
+TEST_CASE("a body force in time moves a lone particle by each integrator's sums, at the sub-steps' times", "[stepper][body_force]") {
+    // a(t) = (B cos Ωt, 0) besides gravity: the x motion is the integrator's own sums of a at the times it
+    // evaluates it, which the test recomputes; Verlet also converges to x0 + B (1 − cos Ωt)/Ω² at second order.
+    const double B = 3.0, Omega = 7.0, x0 = 0.5;
+    const auto force = [&](std::vector<double>* calls) {
+        return [=](double t, std::span<const Vec2> positions, std::span<Vec2> accelerations) {
+            REQUIRE(positions.size() == accelerations.size());
+            if (calls != nullptr) calls->push_back(t);
+            for (Vec2& a : accelerations) a.x += B * std::cos(Omega * t);
+        };
+    };
+    const auto run = [&](double dt, int steps, const DynamicsDef& dynamics, std::vector<double>* calls) {
+        Stepper s = lone_particle({x0, 0.9}, {0.0, 0.0}, dt, dynamics, force(calls));
+        for (int k = 0; k < steps; ++k) REQUIRE(s.step().ok());
+        return s.state();
+    };
+    const double dt = 0.004;
+    const int steps = 25;
+    for (const Integrator integrator : {Integrator::euler, Integrator::verlet}) {
+        DYNAMIC_SECTION(to_string(integrator)) {
+            DynamicsDef dynamics;
+            dynamics.integrator = integrator;
+            std::vector<double> calls;
+            const State end = run(dt, steps, dynamics, &calls);
+            double x = x0, v = 0.0;
+            for (int k = 0; k < steps; ++k) {
+                const double a0 = B * std::cos(Omega * k * dt), a1 = B * std::cos(Omega * (k + 1) * dt);
+                if (integrator == Integrator::euler) {
+                    v += dt * a0;   // (S1)-(S2)
+                    x += dt * v;
+                } else {
+                    x += dt * v + 0.5 * dt * dt * a0;   // (S7)
+                    v += 0.5 * dt * (a0 + a1);
+                }
+            }
+            CHECK_THAT(end.positions[0].x, WithinAbs(x, 1e-13));
+            CHECK_THAT(end.velocities[0].x, WithinAbs(v, 1e-12));
+            // Called at the start of every step and at its end: the times k dt, each once per step start and
+            // once more at the end of the step before (the constructor's solve does not call it).
+            REQUIRE(calls.size() == static_cast<std::size_t>(2 * steps));
+            for (int k = 0; k < steps; ++k) {
+                CHECK(calls[2 * k] == static_cast<double>(k) * dt);
+                CHECK_THAT(calls[2 * k + 1], WithinAbs((k + 1) * dt, 1e-15));
+            }
+        }
+    }
+    // Verlet's error against the exact motion falls by 4 when dt halves.
+    DynamicsDef verlet;
+    verlet.integrator = Integrator::verlet;
+    const double T = 0.2;
+    const double exact = x0 + B * (1.0 - std::cos(Omega * T)) / (Omega * Omega);
+    const double coarse = std::abs(run(0.01, 20, verlet, nullptr).positions[0].x - exact);
+    const double fine = std::abs(run(0.005, 40, verlet, nullptr).positions[0].x - exact);
+    CHECK_THAT(coarse / fine, WithinAbs(4.0, 0.2));
+    // Adaptive sub-steps (ω dt = 0.8: two halves) evaluate it at the half step too.
+    DynamicsDef adaptive;
+    adaptive.adaptive = true;
+    std::vector<double> calls;
+    (void)run(0.008, 3, adaptive, &calls);
+    REQUIRE(calls.size() == 9);   // per step: start, middle, end
+    CHECK(calls[0] == 0.0);
+    CHECK_THAT(calls[1], WithinAbs(0.004, 1e-15));
+    CHECK_THAT(calls[2], WithinAbs(0.008, 1e-15));
+    CHECK_THAT(calls[4], WithinAbs(0.012, 1e-15));
+}
+
+TEST_CASE("what a body force captures changes the forces of a running stepper, without rebuilding it", "[stepper][body_force]") {
+    // A particle at rest without gravity, pushed by a captured acceleration switched on after step 5.
+    auto push = std::make_shared<Vec2>();
+    DynamicsDef weightless;
+    weightless.gravity = {0.0, 0.0};
+    Stepper s = lone_particle({0.5, 0.5}, {0.0, 0.0}, 0.01, weightless,
+                              [push](double, std::span<const Vec2>, std::span<Vec2> accelerations) {
+                                  for (Vec2& a : accelerations) a += *push;
+                              });
+    for (int k = 0; k < 5; ++k) REQUIRE(s.step().ok());
+    CHECK(s.state().positions[0] == Vec2{0.5, 0.5});
+    *push = {0.0, 2.0};
+    for (int k = 0; k < 5; ++k) REQUIRE(s.step().ok());
+    // Symplectic Euler from rest: y = y0 + a dt² k(k+1)/2 after k steps.
+    CHECK_THAT(s.state().positions[0].y, WithinAbs(0.5 + 2.0 * 0.01 * 0.01 * 15.0, 1e-13));
+    CHECK(s.state().positions[0].x == 0.5);
 }
 
 TEST_CASE("the relative move: neighbours moving apart count, a translation does not", "[stepper][substeps]") {

@@ -56,6 +56,10 @@ void add_gravity(const StepperDef& def, std::span<Vec2> accelerations) {
     for (Vec2& a : accelerations) a += def.gravity;
 }
 
+void add_body_force(const StepperDef& def, double time, std::span<const Vec2> positions, std::span<Vec2> accelerations) {
+    if (def.body_force) def.body_force(time, positions, accelerations);
+}
+
 void add_spring(const StepperDef& def, std::span<const int> fluid, const PowerDiagram& diagram,
                 std::span<const Vec2> positions, std::span<Vec2> accelerations) {
     const double inverse_eps2 = 1.0 / (def.epsilon * def.epsilon);
@@ -247,7 +251,7 @@ void Stepper::accept(Motion& m, const OtResult& next, double tau, StepProfile& p
     const auto start = Clock::now();
     std::swap(m.positions, m.trial_positions);
     std::swap(m.velocities, m.trial_velocities);
-    m.accelerations = accelerations(next, m.positions);
+    m.accelerations = accelerations(next, m.positions, m.time);
     // Verlet's closing half kick uses the solve at the new positions, which the next opening kick reuses.
     if (def_.integrator == Integrator::verlet) kick(0.5 * tau, m.accelerations, m.velocities);
     m.previous_weights = std::move(m.weights);

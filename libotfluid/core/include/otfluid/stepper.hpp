@@ -2,6 +2,7 @@
 // OT solve at it: constructing it solves at the initial positions, and one step k -> k+1 of length dt is
 //   split into sub-steps τ where needed                     fixed by max_cfl (S5), or adaptive (S8)
 //   each sub-step, with a = accelerations(x): gravity + spring (c_i − x_i)/(ε² ρ_i), c_i from the solve at x
+//     (+ StepperDef::body_force at x and the sub-step's time, when there is one)
 //     euler   v += τ a(x);   x += τ v                       (S1)-(S2), symplectic Euler
 //     verlet  v += τ/2 a(x); x += τ v; ...; v += τ/2 a(x')  (S7), kick-drift-kick, still one solve
 //     walls: mirrored position, normal velocity × −restitution
@@ -15,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <concepts>
+#include <functional>
 #include <span>
 #include <string>
 #include <type_traits>
@@ -64,6 +66,15 @@ struct DynamicsDef {
     friend bool operator==(const DynamicsDef&, const DynamicsDef&) = default;
 };
 
+// A body acceleration beyond the constant gravity, depending on time and position (a shaken tank's
+// g(t) − g: a scene's gravity expressions in t, docs/scenes.md): body_force(t, positions, accelerations)
+// adds to accelerations[i] the acceleration at time t of the particle at positions[i]. It sees neither the
+// velocities nor the cells, so velocity Verlet keeps its order at one solve per (sub-)step; the stepper calls
+// it, from one thread, wherever it evaluates the accelerations: at the start of every (sub-)step, and at its
+// end. What it captures may change between steps (the documented way to change the forces of a running
+// Stepper); it must be deterministic for a run to be.
+using BodyForce = std::function<void(double time, std::span<const Vec2> positions, std::span<Vec2> accelerations)>;
+
 // Everything a step needs that does not change during a run.
 struct StepperDef : DynamicsDef {
     Box box;
@@ -73,6 +84,7 @@ struct StepperDef : DynamicsDef {
     WarmStart warm_start = WarmStart::predicted;
     SolverDef solver;                     // how every OT solve is done
     std::vector<Obstacle> obstacles;      // fixed, inside the box: the fluid domain is the box minus these
+    BodyForce body_force;                 // empty: none; not a DynamicsDef field, so not a [simulation] key
 };
 
 // The most sub-steps a step is split into: a blown-up velocity must not make a step take forever.
@@ -186,6 +198,8 @@ inline double density_of(const StepperDef& def, std::span<const int> fluid, std:
 }
 // Gravity, the same acceleration g for every particle.
 void add_gravity(const StepperDef& def, std::span<Vec2> accelerations);
+// def.body_force at `time`, when there is one (nothing is computed without).
+void add_body_force(const StepperDef& def, double time, std::span<const Vec2> positions, std::span<Vec2> accelerations);
 // (S1): the spring (c_i − x_i) / (ε² ρ_i) towards each cell's centroid in `diagram` (the solve at `positions`).
 void add_spring(const StepperDef& def, std::span<const int> fluid, const PowerDiagram& diagram,
                 std::span<const Vec2> positions, std::span<Vec2> accelerations);
@@ -252,7 +266,7 @@ public:
         report.time = static_cast<double>(report.step) * def_.dt;
         if (!solve_.converged()) return failed(report, StepStatus::solve_failed, solve_failure(solve_, state_.step));
         Motion m{state_.positions, state_.velocities, state_.weights, state_.previous_weights,
-                 accelerations(solve_, state_.positions), {}, {}};
+                 accelerations(solve_, state_.positions, state_.time), {}, {}, state_.time};
         const OtResult* at = &solve_;   // the solve at m.positions
         OtResult held;
         const int fixed = def_.adaptive ? 0 : fixed_substeps(def_, m.velocities, m.accelerations);
@@ -273,6 +287,7 @@ public:
             }
             if (!report.ok()) return report;
             if (!next.converged()) return failed(report, StepStatus::solve_failed, solve_failure(next, report.step));
+            m.time = last() ? report.time : state_.time + done + tau;
             accept(m, next, tau, report.profile);
             done = last() ? def_.dt : done + tau;
             ++report.profile.substeps;
@@ -304,13 +319,15 @@ private:
         std::vector<Vec2> accelerations;
         std::vector<Vec2> trial_positions;     // the sub-step being tried
         std::vector<Vec2> trial_velocities;
+        double time = 0.0;                     // of `positions`, at which `accelerations` are
     };
 
-    // The accelerations at `positions`, whose solve is `solve`: every force, one line each.
-    std::vector<Vec2> accelerations(const OtResult& solve, std::span<const Vec2> positions) const {
+    // The accelerations at `positions` and `time`, whose solve is `solve`: every force, one line each.
+    std::vector<Vec2> accelerations(const OtResult& solve, std::span<const Vec2> positions, double time) const {
         std::vector<Vec2> a(positions.size());
         add_gravity(def_, a);
         add_spring(def_, state_.fluid, solve.diagram, positions, a);
+        add_body_force(def_, time, positions, a);
         return a;
     }
 
