@@ -222,8 +222,8 @@ TEST_CASE("otfluid-run: a short run writes metrics, frames, the animation, dumps
 
     const Metrics metrics = read_metrics(out / "metrics.csv");
     CHECK(metrics.columns ==
-          std::vector<std::string>{"step", "time", "solver", "diagram_evaluations", "substeps", "max_relative_area_error",
-                                   "fluid_volume", "kinetic_energy", "potential_energy", "spring_energy", "total_energy",
+          std::vector<std::string>{"step", "time", "solver", "diagram_evaluations", "substeps", "rejected_substeps",
+                                   "max_relative_move", "max_relative_area_error", "fluid_volume", "kinetic_energy", "potential_energy", "spring_energy", "total_energy",
                                    "com_x", "com_y", "solve_ms", "integrate_ms", "walls_ms", "predict_ms", "output_ms",
                                    "solve_start_ms", "solve_jacobian_ms", "solve_factorisation_ms",
                                    "solve_linear_solve_ms", "solve_line_search_ms", "solve_diagram_ms"});
@@ -321,6 +321,62 @@ TEST_CASE("otfluid-run: dumps every N steps, frames only to the GIF", "[cli]") {
                                    "summary.json"});
     CHECK(decode_gif(folder / "out" / "animation.gif").frames == 4);   // steps 0, 2, 4 and the final state 5
     CHECK(read_metrics(folder / "out" / "metrics.csv").rows.size() == 6);
+}
+
+TEST_CASE("otfluid-run: output intervals in seconds give the frames and dumps of their counts of steps", "[cli]") {
+    // drop: dt = 0.005, so 0.01 s is 2 steps, as in the test above.
+    const fs::path folder = scratch_folder("intervals");
+    const Outcome outcome = run_app(folder, small_drop + " --steps 5 --set output.dump_interval=0.01 --no-frames "
+                                                         "--image-size 32 --set output.frame_interval=0.01 --out out");
+    REQUIRE(outcome.code == 0);
+    CHECK(files_under(folder / "out") ==
+          std::vector<std::string>{"animation.gif", "metrics.csv", "scene.toml", "state/step_00000.csv",
+                                   "state/step_00002.csv", "state/step_00004.csv", "state/step_00005.csv",
+                                   "summary.json"});
+    CHECK(decode_gif(folder / "out" / "animation.gif").frames == 4);
+    const otfluid::SceneDef written = otfluid::load_scene(folder / "out" / "scene.toml");
+    CHECK(written.output.dump_every == 2);
+    CHECK(written.output.dump_interval == 0.01);
+    // --frame-every wins over the interval of the scene file; an interval that is not whole steps exits 2.
+    const Outcome counted = run_app(folder, "out/scene.toml --frame-every 5 --quiet --out counted");
+    REQUIRE(counted.code == 0);
+    CHECK(decode_gif(folder / "counted" / "animation.gif").frames == 2);
+    const Outcome bad = run_app(folder, small_drop + " --steps 5 --set output.frame_interval=0.012 --out bad");
+    CHECK(bad.code == 2);
+    CHECK_THAT(bad.err, Contains("output.frame_interval = 0.012 s is not a whole number of steps") &&
+                            Contains("frame_interval / dt = 2.4"));
+    CHECK_FALSE(fs::exists(folder / "bad"));
+}
+
+TEST_CASE("otfluid-run: metrics.csv reports each step's sub-steps, kept and rejected, and its largest relative move", "[cli][substeps]") {
+    // The adaptive drop at 200 particles rejects sub-steps after its impact (steps 74 and 77 here); each row
+    // must be the StepProfile of the stepper's own step, which the library run recomputes.
+    const fs::path folder = scratch_folder("substeps");
+    const std::vector<std::string> keys = {"fluid.0.particles=200", "simulation.adaptive=true", "simulation.steps=78"};
+    std::string run = "--preset drop --no-frames --no-gif --quiet --out out";
+    for (const std::string& key : keys) run += " --set " + key;
+    const Outcome outcome = run_app(folder, run);
+    REQUIRE(outcome.code == 0);
+    const Metrics metrics = read_metrics(folder / "out" / "metrics.csv");
+    REQUIRE(metrics.rows.size() == 79);
+    const otfluid::Simulation simulation = otfluid::make_simulation(otfluid::preset_scene("drop", keys));
+    otfluid::Stepper stepper(simulation.stepper, simulation.state);
+    CHECK(metrics.number(0, "rejected_substeps") == 0.0);
+    CHECK(metrics.number(0, "max_relative_move") == 0.0);
+    int rejected = 0, split = 0;
+    for (std::size_t k = 1; k < metrics.rows.size(); ++k) {
+        INFO("step " << k);
+        const otfluid::StepReport report = stepper.step();
+        REQUIRE(report.ok());
+        CHECK(metrics.number(k, "substeps") == report.profile.substeps);
+        CHECK(metrics.number(k, "rejected_substeps") == report.profile.rejected_substeps);
+        CHECK(metrics.number(k, "max_relative_move") == report.profile.max_relative_move);
+        if (k > 1) CHECK(report.profile.max_relative_move > 0.0);
+        rejected += report.profile.rejected_substeps;
+        split += report.profile.substeps > 1;
+    }
+    CHECK(rejected > 0);
+    CHECK(split > 0);
 }
 
 TEST_CASE("otfluid-run: output.interior_air adds the interior-air columns and changes nothing else", "[cli]") {

@@ -41,6 +41,8 @@ void visit_metrics_columns(const MetricsRow& row, const MetricsColumns& columns,
     v("solver", row.solver);
     v("diagram_evaluations", row.diagram_evaluations);
     v("substeps", row.substeps);
+    v("rejected_substeps", row.profile.rejected_substeps);
+    v("max_relative_move", row.profile.max_relative_move);
     v("max_relative_area_error", row.max_relative_area_error);
     v("fluid_volume", row.fluid_volume);
     v("kinetic_energy", row.energies.kinetic);
@@ -259,6 +261,9 @@ MetricsPrefix read_metrics_prefix(const std::filesystem::path& file, long last_s
         row.profile.walls_ms = number("walls_ms");
         row.profile.predict_ms = number("predict_ms");
         row.substeps = static_cast<int>(whole("substeps", 2147483647.0));
+        row.profile.substeps = row.substeps;
+        row.profile.rejected_substeps = static_cast<int>(whole("rejected_substeps", 2147483647.0));
+        row.profile.max_relative_move = number("max_relative_move");
         row.output_ms = number("output_ms");
         otfluid::visit_ot_profile_phases([&](std::string_view phase, auto member) {
             row.profile.solve.*member = number("solve_" + std::string(phase));
