@@ -479,6 +479,122 @@ TEST_CASE("simulation.end_time sets the step count, and must be a whole number o
     CHECK_THROWS_WITH(validate_scene(code), Contains("simulation.end_time") && Contains("whole number of steps"));
 }
 
+TEST_CASE("output.frame_interval and dump_interval set frame_every and dump_every by the rule of end_time and steps", "[scene]") {
+    // drop: dt = 0.005, frame_every = 2 in the file.
+    const auto drop = [](std::vector<std::string> keys) { return preset_scene("drop", keys); };
+    const SceneDef timed = drop({"output.frame_interval=0.03", "output.dump_interval=0.1"});
+    CHECK(timed.output.frame_every == 6);
+    CHECK(timed.output.dump_every == 20);
+    CHECK(parse_scene(to_toml(timed), "again") == timed);
+    // Halving dt doubles the counts: the intervals in seconds stay.
+    const SceneDef finer = drop({"output.frame_interval=0.03", "output.dump_interval=0.1", "simulation.dt=0.0025"});
+    CHECK(finer.output.frame_every == 12);
+    CHECK(finer.output.dump_every == 40);
+    // The later source wins: an override of the count clears the interval in the file.
+    const SceneDef counted = parse_scene(to_toml(timed), "again", std::vector<std::string>{"output.frame_every=3"});
+    CHECK(counted.output.frame_every == 3);
+    CHECK(counted.output.frame_interval == 0.0);
+    CHECK(counted.output.dump_every == 20);
+    CHECK(counted.output.dump_interval == 0.1);
+    // Given in the same place they must agree; an interval that is not a whole number of steps names the ratio.
+    CHECK(drop({"output.frame_interval=0.03", "output.frame_every=6"}) == drop({"output.frame_interval=0.03"}));
+    CHECK_THROWS_WITH(drop({"output.frame_interval=0.03", "output.frame_every=5"}),
+                      Contains("output.frame_every = 5 disagrees with output.frame_interval = 0.03 s (6 steps of dt = 0.005)"));
+    CHECK_THROWS_WITH(drop({"output.dump_interval=0.0123"}),
+                      Contains("--set output.dump_interval=0.0123") &&
+                          Contains("output.dump_interval = 0.0123 s is not a whole number of steps of simulation.dt = 0.005") &&
+                          Contains("dump_interval / dt = 2.46"));
+    CHECK_THROWS_WITH(drop({"output.frame_interval=0.001"}), Contains("frame_interval / dt = 0.2"));
+    CHECK_THROWS_WITH(drop({"output.frame_interval=-1"}), Contains("output.frame_interval") && Contains("negative"));
+    CHECK_THROWS_WITH(drop({"output.frame_interval=1e300"}), Contains("more than 2147483647 steps"));
+    // In a file, the message names the line.
+    std::string file = to_toml(timed);
+    REQUIRE(file.find("\nframe_every = 6\n") != std::string::npos);
+    file.replace(file.find("\nframe_every = 6\n"), 16, "\nframe_every = 7\n");
+    CHECK_THROWS_WITH(parse_scene(file, "both.toml"), Contains("both.toml:") && Contains("give one of them"));
+    // A scene built in code gives both, in agreement.
+    SceneDef code = preset_scene("drop");
+    code.output.frame_interval = 0.03;
+    CHECK_THROWS_WITH(validate_scene(code), Contains("output.frame_every = 2") && Contains("6 steps"));
+    code.output.frame_every = 6;
+    CHECK_NOTHROW(validate_scene(code));
+    code.output.dump_interval = 0.0101;
+    CHECK_THROWS_WITH(validate_scene(code), Contains("output.dump_interval") && Contains("whole number of steps"));
+}
+
+TEST_CASE("simulation.gravity takes expressions in t: read, checked, written back, and the stepper's body force", "[scene][gravity]") {
+    const std::string shaken = "gravity = [\"0.5 * sin(4 * t)\", -9.81]\n";
+    const SceneDef scene = parse_scene(scene_text(shaken), "shaken.toml");
+    CHECK(scene.simulation.gravity_expressions == GravityExpressions{"0.5 * sin(4 * t)", "-9.81"});
+    // The vector is the value at t = 0, which the layouts, the softness and the energies use.
+    CHECK(scene.simulation.gravity == Vec2{0.0, -9.81});
+    CHECK(gravity_at(scene.simulation, 0.3) == Vec2{0.5 * std::sin(4 * 0.3), -9.81});
+    CHECK(parse_scene(to_toml(scene), "again") == scene);
+    CHECK_THAT(to_toml(scene), Contains("gravity = [\"0.5 * sin(4 * t)\", \"-9.81\"]"));
+    // The stepper adds g(t) − g(0) to every particle.
+    const StepperDef def = make_stepper_def(scene);
+    REQUIRE(def.body_force);
+    std::vector<Vec2> a(3, Vec2{1.0, 2.0});
+    const std::vector<Vec2> x(3);
+    def.body_force(0.3, x, a);
+    for (const Vec2 ai : a) {
+        CHECK_THAT(ai.x, WithinAbs(1.0 + 0.5 * std::sin(1.2), 1e-15));
+        CHECK(ai.y == 2.0);
+    }
+    // Constant gravity, as numbers or as expressions without t: no body force, nothing to pay.
+    CHECK_FALSE(make_stepper_def(preset_scene("drop")).body_force);
+    const SceneDef still = parse_scene(scene_text("gravity = [\"0\", \"-2 * 4.905\"]\n"), "still.toml");
+    CHECK(still.simulation.gravity == Vec2{0.0, -9.81});
+    CHECK_FALSE(make_stepper_def(still).body_force);
+    CHECK(parse_scene(to_toml(still), "again") == still);
+    // The softness uses g(0): a gravity that starts vertical and tilts later.
+    CHECK(softness(parse_scene(scene_text("gravity = [\"3 * t\", \"-9.81\"]\n"), "tilt.toml"), 0) ==
+          softness(parse_scene(scene_text(), "plain.toml"), 0));
+    // Refused, naming the file line, the key and the component.
+    CHECK_THAT(error_of(scene_text("gravity = [\"0.5 * x\", -9.81]\n")),
+               Contains("bad.toml:7: simulation.gravity") && Contains("its x component \"0.5 * x\" names x") &&
+                   Contains("in t only"));
+    CHECK_THAT(error_of(scene_text("gravity = [0.0, \"-9.81 + y\"]\n")), Contains("its y component") && Contains("names y"));
+    CHECK_THAT(error_of(scene_text("gravity = [\"sin(\", -9.81]\n")), Contains("simulation.gravity") && Contains("sin("));
+    CHECK_THAT(error_of(scene_text("gravity = [\"1 / t\", -9.81]\n")), Contains("simulation.gravity") && Contains("not finite"));
+    CHECK_THAT(error_of(scene_text("gravity = [\"t, 1\", -9.81]\n")), Contains("is a list of 2 values"));
+    CHECK_THAT(error_of(scene_text("gravity = [true, -9.81]\n")), Contains("simulation.gravity") && Contains("a boolean"));
+    CHECK_THAT(error_of(scene_text(), {"simulation.gravity=[\"sin(t)\", \"\"]"}),
+               Contains("--set simulation.gravity") && Contains("its y component is empty"));
+    // An initial velocity stays in x and y.
+    CHECK_THAT(error_of(scene_text("", "velocity = [\"t\", 0.0]\n")), Contains("velocity") && Contains("names t"));
+    // A scene built in code gives the vector with its expressions.
+    SceneDef code = preset_scene("tank");
+    code.simulation.gravity_expressions = {"0.5 * sin(4 * t)", "-9.0"};
+    CHECK_THROWS_WITH(validate_scene(code), Contains("simulation.gravity") && Contains("gravity_at(simulation, 0)"));
+    code.simulation.gravity = gravity_at(code.simulation, 0.0);
+    CHECK(code.simulation.gravity == Vec2{0.0, -9.0});
+    CHECK_NOTHROW(validate_scene(code));
+}
+
+TEST_CASE("a shaken scene steps as the stepper with the same body force written by hand", "[scene][gravity]") {
+    // One particle in a free-surface box: its cell is a disk about it, so only gravity moves it.
+    const std::string text = "[simulation]\ndt = 0.01\nintegrator = \"verlet\"\ngravity = [\"2 * cos(5 * t)\", -9.81]\n"
+                             "[solver]\ntolerance = 1e-12\n[[fluid]]\nparticles = 1\n"
+                             "region = [{ shape = \"disk\", centre = [0.5, 0.8], radius = 0.01 }]\n";
+    const SceneDef scene = parse_scene(text, "one.toml");
+    const Simulation simulation = make_simulation(scene);
+    StepperDef by_hand = simulation.stepper;
+    by_hand.body_force = [](double t, std::span<const Vec2>, std::span<Vec2> a) {
+        for (Vec2& ai : a) ai.x += 2.0 * std::cos(5.0 * t) - 2.0;   // the change from g(0) = (2, −9.81)
+    };
+    Stepper shaken(simulation.stepper, simulation.state);
+    Stepper reference(by_hand, simulation.state);
+    for (int k = 0; k < 20; ++k) {
+        REQUIRE(shaken.step().ok());
+        REQUIRE(reference.step().ok());
+    }
+    CHECK_THAT(shaken.state().positions[0].x, WithinAbs(reference.state().positions[0].x, 1e-14));
+    CHECK_THAT(shaken.state().velocities[0].x, WithinAbs(reference.state().velocities[0].x, 1e-13));
+    // It moved: x − x0 ≈ 2 (1 − cos 5t) / 25 at t = 0.2.
+    CHECK_THAT(shaken.state().positions[0].x - 0.5, WithinAbs(2.0 * (1.0 - std::cos(1.0)) / 25.0, 1e-4));
+}
+
 TEST_CASE("layouts are deterministic from the seed", "[scene]") {
     const SceneDef scene = preset_scene("two-drops");
     const Simulation a = make_simulation(scene);

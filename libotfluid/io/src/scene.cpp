@@ -91,7 +91,7 @@ public:
     void run() const {
         visit_tables(scene_, [&](std::string_view table, const auto& def) { check_table(table, def); });
         check_box();
-        if (const std::string why = end_time_error(scene_.simulation); !why.empty()) fail_about("simulation.end_time", why);
+        check_timed_counts();
         check_obstacles();
         check_fluids();
         check_fluids_clear_of_obstacles();
@@ -277,6 +277,19 @@ private:
 
     // [[probe]]: points and stations inside the box and out of the obstacles, obstacles that exist, names
     // that are distinct.
+    // The run's length and the output intervals in seconds: whole numbers of steps; a scene built in code
+    // gives its output intervals' counts too (end_time alone sets the length: step_count).
+    void check_timed_counts() const {
+        visit_timed_counts(scene_, [&](std::string_view count_key, const auto& count, std::string_view seconds_key,
+                                       double seconds) {
+            const double dt = scene_.simulation.dt;
+            const std::string why = whole_steps_error(seconds, dt, seconds_key, std::numeric_limits<std::decay_t<decltype(count)>>::max());
+            if (!why.empty()) fail_about(seconds_key, why);
+            if (count_key != "simulation.steps" && seconds > 0.0 && dt > 0.0 && count != whole_steps(seconds, dt))
+                fail(count_key, std::to_string(count), disagreement(seconds_key, seconds, dt));
+        });
+    }
+
     void check_probes() const {
         std::vector<std::string> columns;
         for (std::size_t k = 0; k < scene_.probes.size(); ++k) {
@@ -351,40 +364,54 @@ void check_stiffness(const SceneDef& scene, const KeyLocator& where) {
     }
 }
 
-namespace {
-// end_time / dt, and the whole number of steps nearest to it.
-std::pair<double, long> steps_of(const SimulationDef& simulation) {
-    const double steps = simulation.end_time / simulation.dt;
-    return {steps, std::isfinite(steps) && steps < 9e15 ? std::lround(steps) : -1};
+long long whole_steps(double seconds, double dt) {
+    const double steps = seconds / dt;
+    return std::isfinite(steps) && steps < 9e15 ? std::llround(steps) : -1;
 }
-}  // namespace
 
-std::string end_time_error(const SimulationDef& simulation) {
-    if (!(simulation.end_time > 0.0) || !(simulation.dt > 0.0)) return {};
-    const auto [steps, whole] = steps_of(simulation);
-    if (whole < 1 || std::abs(static_cast<double>(whole) * simulation.dt - simulation.end_time) > 1e-9 * simulation.end_time)
-        return format_number(simulation.end_time) + " s is not a whole number of steps of simulation.dt = " +
-               format_number(simulation.dt) + " (end_time / dt = " + rounded_text(steps, 6) +
-               "): make it a multiple of dt, within 1e-9 relative";
+std::string whole_steps_error(double seconds, double dt, std::string_view seconds_key, long long max_steps) {
+    if (!(seconds > 0.0) || !(dt > 0.0)) return {};
+    const long long whole = whole_steps(seconds, dt);
+    const std::string name(seconds_key.substr(seconds_key.rfind('.') + 1));
+    const std::string ratio = "(" + name + " / dt = " + rounded_text(seconds / dt, 6) + ")";
+    if (seconds / dt > static_cast<double>(max_steps))
+        return format_number(seconds) + " s is more than " + std::to_string(max_steps) +
+               " steps of simulation.dt = " + format_number(dt) + " " + ratio;
+    if (whole < 1 || std::abs(static_cast<double>(whole) * dt - seconds) > 1e-9 * seconds)
+        return format_number(seconds) + " s is not a whole number of steps of simulation.dt = " + format_number(dt) +
+               " " + ratio + ": make it a multiple of dt, within 1e-9 relative";
     return {};
 }
 
-void resolve_step_count(SceneDef& scene, int steps_given, int end_time_given, const KeyLocator& where) {
-    SimulationDef& simulation = scene.simulation;
-    if (!(simulation.end_time > 0.0) || !(simulation.dt > 0.0)) return;   // a bad dt is validate_scene's to report
-    if (steps_given > end_time_given) {
-        simulation.end_time = 0.0;   // --steps on a scene with an end time, as --resume --steps does
-        return;
+std::string disagreement(std::string_view seconds_key, double seconds, double dt) {
+    return "disagrees with " + std::string(seconds_key) + " = " + format_number(seconds) + " s (" +
+           std::to_string(whole_steps(seconds, dt)) + " steps of dt = " + format_number(dt) + "): give one of them";
+}
+
+long long resolve_timed_count(long long count, double& seconds, double dt, int count_given, int seconds_given,
+                              std::string_view count_key, std::string_view seconds_key, long long max_count,
+                              const KeyLocator& where) {
+    if (!(seconds > 0.0) || !(dt > 0.0)) return count;   // a bad dt is validate_scene's to report
+    if (count_given > seconds_given) {
+        seconds = 0.0;   // --steps on a scene with an end time, as --resume --steps does
+        return count;
     }
-    if (const std::string why = end_time_error(simulation); !why.empty())
-        throw Error(where("simulation.end_time") + ": simulation.end_time = " + why);
-    const long steps = steps_of(simulation).second;
-    if (steps_given == end_time_given && simulation.steps != steps)
-        throw Error(where("simulation.steps") + ": simulation.steps = " + std::to_string(simulation.steps) +
-                    " disagrees with simulation.end_time = " + format_number(simulation.end_time) + " s (" +
-                    std::to_string(steps) + " steps of dt = " + format_number(simulation.dt) +
-                    "): give one of them");
-    simulation.steps = steps;
+    if (const std::string why = whole_steps_error(seconds, dt, seconds_key, max_count); !why.empty())
+        throw Error(where(seconds_key) + ": " + std::string(seconds_key) + " = " + why);
+    const long long steps = whole_steps(seconds, dt);
+    if (count_given == seconds_given && count != steps)
+        throw Error(where(count_key) + ": " + std::string(count_key) + " = " + std::to_string(count) + " " +
+                    disagreement(seconds_key, seconds, dt));
+    return steps;
+}
+
+void resolve_gravity(SceneDef& scene, const KeyLocator& where) {
+    const GravityExpressions& expressions = scene.simulation.gravity_expressions;
+    if (expressions.empty()) return;
+    if (const std::string why = gravity_error(expressions); !why.empty())
+        throw Error(where("simulation.gravity") + ": simulation.gravity = " +
+                    elided(pair_text(quoted_string(expressions.x), quoted_string(expressions.y))) + ": " + why);
+    scene.simulation.gravity = evaluate_gravity(expressions, 0.0);
 }
 
 void check_softness(const SceneDef& scene, const KeyLocator& where) {
@@ -603,6 +630,9 @@ StepperDef stepper_def_of(const SceneDef& scene) {
     static_cast<DynamicsDef&>(stepper) = scene.simulation;   // [simulation] is the stepper's own definition
     stepper.solver = scene.solver;
     for (const Shape& shape : scene.obstacles) stepper.obstacles.push_back(obstacle_of(shape));
+    // A gravity that changes in time: g(0) is the stepper's gravity, the change its body force.
+    if (detail::depends_on_time(scene.simulation.gravity_expressions))
+        stepper.body_force = detail::gravity_change(scene.simulation.gravity_expressions, scene.simulation.gravity);
     return stepper;
 }
 
@@ -726,6 +756,13 @@ Simulation make_simulation(const SceneDef& scene) {
     }
     set_velocities(scene, file_velocities, state);
     return simulation;
+}
+
+Vec2 gravity_at(const SimulationDef& simulation, double t) {
+    if (simulation.gravity_expressions.empty()) return simulation.gravity;
+    if (const std::string why = detail::gravity_error(simulation.gravity_expressions); !why.empty())
+        throw Error("simulation.gravity: " + why);
+    return detail::evaluate_gravity(simulation.gravity_expressions, t);
 }
 
 long step_count(const SimulationDef& simulation) {

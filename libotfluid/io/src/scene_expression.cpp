@@ -1,6 +1,9 @@
-// Initial velocities as expressions in x and y, parsed and evaluated by muparser (Debian's libmuparser-dev;
-// docs/scenes.md, "Initial velocity" lists the functions and constants). The only file that sees muparser.
+// Initial velocities as expressions in x and y, and a time-dependent gravity as expressions in t, parsed and
+// evaluated by muparser (Debian's libmuparser-dev; docs/scenes.md, "Initial velocity" lists the functions
+// and constants). The only file that sees muparser.
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -14,12 +17,14 @@ namespace otfluid::detail {
 
 namespace {
 
-// One component: x and y bound to `position`, the constants pi and e besides muparser's _pi and _e.
+// One component: x, y and t bound to its variables, the constants pi and e besides muparser's _pi and _e.
+// Every expression may name all three; which of them it may use is checked apart (uses).
 class Component {
 public:
     explicit Component(const std::string& expression) {
         parser_.DefineVar("x", &x_);
         parser_.DefineVar("y", &y_);
+        parser_.DefineVar("t", &t_);
         parser_.DefineConst("pi", 3.14159265358979323846);
         parser_.DefineConst("e", 2.71828182845904523536);
         parser_.SetExpr(expression);
@@ -29,11 +34,17 @@ public:
         y_ = p.y;
         return parser_.Eval();
     }
+    double at_time(double t) {
+        t_ = t;
+        return parser_.Eval();
+    }
     int results() { return parser_.GetNumResults(); }
+    bool uses(const std::string& variable) const { return parser_.GetUsedVar().count(variable) > 0; }
 
 private:
     double x_ = 0.0;
     double y_ = 0.0;
+    double t_ = 0.0;
     mu::Parser parser_;
 };
 
@@ -49,8 +60,12 @@ std::string reason(const mu::Parser::exception_type& e) {
 // The longest expression read: far beyond any formula of x and y, and short enough to quote in a message.
 constexpr std::size_t max_expression_length = 4096;
 
-std::string velocity_error(const VelocityDef& velocity) {
-    for (const auto& [name, expression] : {std::pair{"x", &velocity.x}, std::pair{"y", &velocity.y}}) {
+namespace {
+
+// Why a key's two components (x, y) cannot be evaluated as expressions in `allowed` (the other variables
+// of x, y, t refused by name), or "".
+std::string components_error(const std::string& x, const std::string& y, const std::vector<std::string>& allowed) {
+    for (const auto& [name, expression] : {std::pair{"x", &x}, std::pair{"y", &y}}) {
         const std::string component = std::string("its ") + name + " component";
         if (expression->find_first_not_of(" \t") == std::string::npos) return component + " is empty";
         if (expression->size() > max_expression_length)
@@ -71,11 +86,64 @@ std::string velocity_error(const VelocityDef& velocity) {
             if (const int results = parsed.results(); results != 1)
                 return component + " " + quoted + " is a list of " + std::to_string(results) +
                        " values (a comma separates them); give one expression per component";
+            for (const std::string variable : {"x", "y", "t"}) {
+                if (!parsed.uses(variable) || std::find(allowed.begin(), allowed.end(), variable) != allowed.end()) continue;
+                std::string names;
+                for (const std::string& a : allowed) names += (names.empty() ? "" : " and ") + a;
+                return component + " " + quoted + " names " + variable + ": this key's expressions are in " + names +
+                       " only";
+            }
         } catch (const mu::Parser::exception_type& e) {
             return component + " " + quoted + ": " + reason(e);
         }
     }
     return {};
+}
+
+}  // namespace
+
+std::string velocity_error(const VelocityDef& velocity) { return components_error(velocity.x, velocity.y, {"x", "y"}); }
+
+std::string gravity_error(const GravityExpressions& gravity) {
+    if (gravity.empty()) return {};
+    if (std::string why = components_error(gravity.x, gravity.y, {"t"}); !why.empty()) return why;
+    const Vec2 g0 = evaluate_gravity(gravity, 0.0);
+    if (!std::isfinite(g0.x) || !std::isfinite(g0.y)) return "its value at t = 0, " + vec_text(g0) + ", is not finite";
+    return {};
+}
+
+bool depends_on_time(const GravityExpressions& gravity) {
+    if (gravity.empty()) return false;
+    try {
+        return Component(gravity.x).uses("t") || Component(gravity.y).uses("t");
+    } catch (const mu::Parser::exception_type&) {
+        return false;   // gravity_error reports it
+    }
+}
+
+Vec2 evaluate_gravity(const GravityExpressions& gravity, double t) {
+    try {
+        Component x(gravity.x);
+        Component y(gravity.y);
+        return {x.at_time(t), y.at_time(t)};
+    } catch (const mu::Parser::exception_type& e) {
+        throw Error("simulation.gravity at t = " + number_text(t) + ": " + reason(e));
+    }
+}
+
+BodyForce gravity_change(const GravityExpressions& gravity, Vec2 constant_part) {
+    // A parser per call: Stepper copies share the function, and a call costs microseconds against a
+    // step's solve of milliseconds. A gravity that is not finite at some t makes the positions so, which the
+    // step reports (StepStatus::non_finite) instead of throwing out of it.
+    return [gravity, constant_part](double t, std::span<const Vec2>, std::span<Vec2> accelerations) {
+        Vec2 g{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+        try {
+            g = evaluate_gravity(gravity, t);
+        } catch (const Error&) {
+        }
+        const Vec2 change = g - constant_part;
+        for (Vec2& a : accelerations) a += change;
+    };
 }
 
 std::vector<Vec2> evaluate_velocity(const VelocityDef& velocity, std::span<const Vec2> positions,

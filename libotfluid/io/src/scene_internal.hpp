@@ -72,12 +72,28 @@ std::vector<std::string> round_particle_counts(SceneDef& scene, const KeyLocator
 
 // Text the user gave, cut to its first 100 characters and its length for a message (scene_toml.cpp).
 std::string elided(std::string_view text);
-// simulation.end_time against dt: "" when it is 0 or a whole number of steps within 1e-9 relative, else why not.
-std::string end_time_error(const SimulationDef& simulation);
-// A scene read from a file, its run's length given by steps or end_time (> 0) or both: the one given later
-// wins, an override (--set, --steps) over the file (steps winning clears end_time); given at the same level,
-// they must agree. `*_given`: 0 not given, 1 in the file, 2 by an override. Throws otfluid::Error naming the key.
-void resolve_step_count(SceneDef& scene, int steps_given, int end_time_given, const KeyLocator& where);
+// The step counts a scene may also give in seconds of simulation.dt (docs/scenes.md): the run's length and
+// the output intervals, each visitor(count_key, count, seconds_key, seconds).
+template <class Scene, class Visitor>
+void visit_timed_counts(Scene& scene, Visitor&& v) {
+    v("simulation.steps", scene.simulation.steps, "simulation.end_time", scene.simulation.end_time);
+    v("output.frame_every", scene.output.frame_every, "output.frame_interval", scene.output.frame_interval);
+    v("output.dump_every", scene.output.dump_every, "output.dump_interval", scene.output.dump_interval);
+}
+// round(seconds / dt), or −1 when that is not a finite count below 9e15.
+long long whole_steps(double seconds, double dt);
+// Seconds (a timed count's, seconds_key) against dt: "" when 0 or a whole number of steps, at most
+// max_steps, within 1e-9 relative, else why not, starting with the value.
+std::string whole_steps_error(double seconds, double dt, std::string_view seconds_key, long long max_steps);
+// "disagrees with seconds_key = … s (N steps of dt = …): give one of them".
+std::string disagreement(std::string_view seconds_key, double seconds, double dt);
+// A timed count of a scene read from a file, given as a count or in seconds (> 0) or both: the one given later
+// wins, an override (--set, --steps) over the file (the count winning clears the seconds); given at the same
+// level, they must agree. `*_given`: 0 not given, 1 in the file, 2 by an override. Returns the count; throws
+// otfluid::Error naming the key.
+long long resolve_timed_count(long long count, double& seconds, double dt, int count_given, int seconds_given,
+                              std::string_view count_key, std::string_view seconds_key, long long max_count,
+                              const KeyLocator& where);
 // simulation.epsilon from simulation.softness (> 0), by the same rule: the one given later wins (epsilon
 // winning clears softness); given at the same level they must agree. After the keys are checked.
 void resolve_epsilon(SceneDef& scene, int epsilon_given, int softness_given, const KeyLocator& where);
@@ -89,6 +105,20 @@ void check_stiffness(const SceneDef& scene, const KeyLocator& where);
 
 // Why a velocity's expressions cannot be evaluated (empty, or muparser's reason), or "" when they can.
 std::string velocity_error(const VelocityDef& velocity);
+// Why simulation.gravity's expressions in t cannot be evaluated (or name x or y, or are not finite at
+// t = 0), or "" when they can or there are none.
+std::string gravity_error(const GravityExpressions& gravity);
+// Whether an expression names t: a gravity that does not is constant, and the stepper gets no body force.
+bool depends_on_time(const GravityExpressions& gravity);
+// g(t); throws otfluid::Error if an expression fails.
+Vec2 evaluate_gravity(const GravityExpressions& gravity, double t);
+// The stepper's body force of a time-dependent gravity: g(t) − constant_part for every particle.
+BodyForce gravity_change(const GravityExpressions& gravity, Vec2 constant_part);
+
+// simulation.gravity from its expressions (when given): their value at t = 0. Throws otfluid::Error at the key
+// when they cannot be evaluated.
+void resolve_gravity(SceneDef& scene, const KeyLocator& where);
+
 // The velocity at each position; throws otfluid::Error starting with `where` (the key and its value) when
 // an expression fails or gives a value that is not finite.
 std::vector<Vec2> evaluate_velocity(const VelocityDef& velocity, std::span<const Vec2> positions,

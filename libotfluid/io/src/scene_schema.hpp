@@ -47,6 +47,17 @@ struct Expressions {};  // a velocity's two components parse and evaluate (mupar
 struct BuiltIn {};      // a linear solver this build of otfluid has (ot_solver.hpp, built_in)
 struct NonZero {};      // a finite vector other than [0, 0]
 struct ProbeName {};    // a metrics.csv column name: letters, digits and '_', starting with a letter
+struct GravityLimit {}; // finite numbers, or expressions in t whose value at t = 0 is the vector
+
+// simulation.gravity as one key: the constant vector (DynamicsDef::gravity) and, when given, its expressions
+// in t (SimulationDef::gravity_expressions), whose value at t = 0 the vector then holds.
+template <class Vector, class Expressions>
+struct GravityFieldOf {
+    Vector& value;
+    Expressions& expressions;
+};
+using GravityField = GravityFieldOf<Vec2, GravityExpressions>;
+using ConstGravityField = GravityFieldOf<const Vec2, const GravityExpressions>;
 
 inline std::string limit_text(NoLimit) { return ""; }
 inline std::string limit_text(Finite) { return "finite"; }
@@ -66,6 +77,7 @@ inline std::string limit_text(Expressions) { return "numbers or expressions in x
 inline std::string limit_text(BuiltIn) { return ""; }   // the key list shows the choices instead
 inline std::string limit_text(NonZero) { return "finite, not [0, 0]"; }
 inline std::string limit_text(ProbeName) { return "letters, digits and _, from a letter"; }
+inline std::string limit_text(GravityLimit) { return "finite numbers, or expressions in t"; }
 
 template <class T>
 std::string violation(const T&, NoLimit) { return {}; }
@@ -107,6 +119,16 @@ std::string violation(T v, ParticleCount) {
     return static_cast<long long>(v) > SceneLimits::max_particles ? too_many_particles(v) : "";
 }
 inline std::string violation(const VelocityDef& v, Expressions) { return velocity_error(v); }
+inline std::string violation(const ConstGravityField& g, GravityLimit) {
+    if (!std::isfinite(g.value.x) || !std::isfinite(g.value.y)) return "must be finite";
+    if (g.expressions.empty()) return {};
+    if (std::string why = gravity_error(g.expressions); !why.empty()) return why;
+    const Vec2 g0 = evaluate_gravity(g.expressions, 0.0);
+    if (g0.x != g.value.x || g0.y != g.value.y)
+        return "the vector " + vec_text(g.value) + " is not the expressions' value at t = 0, " + vec_text(g0) +
+               " (set simulation.gravity to it: gravity_at(simulation, 0))";
+    return {};
+}
 inline std::string violation(NewtonLinearSolver v, BuiltIn) { return not_built_in_reason(v); }
 inline std::string violation(Vec2 v, NonZero) {
     if (!std::isfinite(v.x) || !std::isfinite(v.y)) return "must be finite";
@@ -135,6 +157,11 @@ std::string velocity_component_text(const std::string& component);
 inline std::string toml_value(const VelocityDef& v) {
     return pair_text(velocity_component_text(v.x), velocity_component_text(v.y));
 }
+// Expressions are written as strings, both, so that they read back as expressions.
+inline std::string toml_value(const ConstGravityField& g) {
+    if (g.expressions.empty()) return vec_text(g.value);
+    return pair_text(quoted_string(g.expressions.x), quoted_string(g.expressions.y));
+}
 
 inline std::string toml_type(double) { return "float"; }
 template <std::integral T>
@@ -143,6 +170,7 @@ inline std::string toml_type(bool) { return "boolean"; }
 inline std::string toml_type(const std::string&) { return "string"; }
 inline std::string toml_type(Vec2) { return "[x, y]"; }
 inline std::string toml_type(const VelocityDef&) { return "[x, y]"; }
+inline std::string toml_type(const ConstGravityField&) { return "[x, y]"; }
 template <NamedEnum E>
 std::string toml_type(E) { return "string"; }
 
@@ -190,7 +218,18 @@ template <class Def, class Visitor>
     requires DefOf<Def, SimulationDef>
 void visit_fields(Def& d, Visitor&& v) {
     using Dynamics = std::conditional_t<std::is_const_v<Def>, const DynamicsDef, DynamicsDef>;
-    visit_fields(static_cast<Dynamics&>(d), v);
+    // simulation.gravity is the vector with its expressions in t (GravityField), the other keys the stepper's.
+    visit_fields(static_cast<Dynamics&>(d), [&](std::string_view key, auto& field, const auto& limit) {
+        if constexpr (std::is_same_v<std::remove_cvref_t<decltype(field)>, Vec2>) {
+            if (key == "gravity") {
+                std::conditional_t<std::is_const_v<Def>, ConstGravityField, GravityField> gravity{d.gravity,
+                                                                                               d.gravity_expressions};
+                v(key, gravity, GravityLimit{});
+                return;
+            }
+        }
+        v(key, field, limit);
+    });
     v("steps", d.steps, AtLeast{0});
     v("end_time", d.end_time, NonNegative{});
     v("softness", d.softness, NonNegative{});
@@ -233,6 +272,8 @@ void visit_fields(Def& d, Visitor&& v) {
     v("vtk_encoding", d.vtk_encoding, NoLimit{});
     v("interior_air", d.interior_air, NoLimit{});
     v("render", d.render, NoLimit{});
+    v("frame_interval", d.frame_interval, NonNegative{});
+    v("dump_interval", d.dump_interval, NonNegative{});
 }
 
 // A fluid's own keys; its `region` (an array of shapes) is read, checked and written apart.

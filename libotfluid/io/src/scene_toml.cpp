@@ -11,6 +11,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -474,26 +475,43 @@ private:
     }
     // Two components, each a number (kept as its shortest text) or an expression string.
     void read_value(const toml::table& t, std::string_view prefix, std::string_view key, VelocityDef& out) {
+        if (const toml::node* node = lookup(t, prefix, key))
+            std::tie(out.x, out.y) = components(dotted(prefix, key), *node, "an expression string (\"-100 * x\")").texts;
+    }
+    // simulation.gravity: two numbers, or components of which at least one is an expression string in t.
+    void read_value(const toml::table& t, std::string_view prefix, std::string_view key, detail::GravityField& out) {
         const toml::node* node = lookup(t, prefix, key);
         if (node == nullptr) return;
-        const std::string full = dotted(prefix, key);
-        const toml::array* a = node->as_array();
+        const Components read = components(dotted(prefix, key), *node, "an expression string in t (\"0.5 * sin(4 * t)\")");
+        out.expressions = {};
+        if (read.numbers) out.value = vec(dotted(prefix, key), *node);
+        else std::tie(out.expressions.x, out.expressions.y) = read.texts;   // the vector: their value at t = 0
+    }
+    struct Components {
+        std::pair<std::string, std::string> texts;   // numbers as their shortest text
+        bool numbers = true;                          // both were numbers
+    };
+    Components components(const std::string& full, const toml::node& node, std::string_view expression) const {
+        const toml::array* a = node.as_array();
         if (a == nullptr || a->size() != 2)
-            fail(full, *node, "expected [x, y], each a number or an expression string (\"-100 * x\")");
-        std::string* components[] = {&out.x, &out.y};
+            fail(full, node, "expected [x, y], each a number or " + std::string(expression));
+        Components read;
+        std::string* texts[] = {&read.texts.first, &read.texts.second};
         for (std::size_t c = 0; c < 2; ++c) {
             const toml::node& item = *a->get(c);
             if (item.is_string()) {
-                *components[c] = item.as_string()->get();
+                *texts[c] = item.as_string()->get();
+                read.numbers = false;
             } else if (item.is_number()) {
                 const double value = number(full, item);
-                if (!std::isfinite(value)) fail(full, *node, "must be finite");
-                *components[c] = detail::format_number(value);
+                if (!std::isfinite(value)) fail(full, node, "must be finite");
+                *texts[c] = detail::format_number(value);
             } else {
-                fail(full, *node, "expected [x, y], each a number or an expression string, got " +
-                                      std::string(type_name(item)));
+                fail(full, node, "expected [x, y], each a number or " + std::string(expression) + ", got " +
+                                     std::string(type_name(item)));
             }
         }
+        return read;
     }
     // A name from an enum's fixed list (otfluid/names.hpp), which the error names when it is not one.
     template <NamedEnum Enum>
@@ -616,26 +634,36 @@ SceneDef parse_scene_in(std::string_view toml_text, std::string_view source_name
         throw Error(source + ":" + std::to_string(e.source().begin.line) + ":" +
                     std::to_string(e.source().begin.column) + ": " + std::string(e.description()));
     }
-    // Where the run's length was given: 0 nowhere, 1 in the file, 2 by an override (detail::resolve_step_count).
-    int steps_given = root.at_path("simulation.steps").is_value() ? 1 : 0;
-    int end_time_given = root.at_path("simulation.end_time").is_value() ? 1 : 0;
-    int epsilon_given = root.at_path("simulation.epsilon").is_value() ? 1 : 0;
-    int softness_given = root.at_path("simulation.softness").is_value() ? 1 : 0;
+    // Where each key that another key can stand for was given: 0 nowhere, 1 in the file, 2 by an override
+    // (detail::resolve_timed_count, detail::resolve_epsilon).
+    std::map<std::string, int, std::less<>> given;
+    const auto note = [&](std::string_view key) { given[std::string(key)] = root.at_path(key).is_value() ? 1 : 0; };
+    const SceneDef defaults;
+    detail::visit_timed_counts(defaults, [&](std::string_view count_key, const auto&, std::string_view seconds_key, double) {
+        note(count_key);
+        note(seconds_key);
+    });
+    note("simulation.epsilon");
+    note("simulation.softness");
     std::vector<Override> parsed_overrides;
     for (const std::string& text : overrides) {
         parsed_overrides.push_back(split_override(text));
         apply_override(root, parsed_overrides.back());
-        if (parsed_overrides.back().key == "simulation.steps") steps_given = 2;
-        if (parsed_overrides.back().key == "simulation.end_time") end_time_given = 2;
-        if (parsed_overrides.back().key == "simulation.epsilon") epsilon_given = 2;
-        if (parsed_overrides.back().key == "simulation.softness") softness_given = 2;
+        if (const auto found = given.find(parsed_overrides.back().key); found != given.end()) found->second = 2;
     }
     Reader reader(source, parsed_overrides, folder);
     SceneDef scene = reader.read(root);
     const detail::KeyLocator where = [&](std::string_view key) { return reader.locate(key); };
-    detail::resolve_step_count(scene, steps_given, end_time_given, where);
+    detail::resolve_gravity(scene, where);
+    detail::visit_timed_counts(scene, [&](std::string_view count_key, auto& count, std::string_view seconds_key,
+                                          double& seconds) {
+        using Count = std::remove_reference_t<decltype(count)>;
+        count = static_cast<Count>(detail::resolve_timed_count(count, seconds, scene.simulation.dt, given.find(count_key)->second,
+                                                               given.find(seconds_key)->second, count_key, seconds_key,
+                                                               std::numeric_limits<Count>::max(), where));
+    });
     (void)detail::round_particle_counts(scene, where);
-    detail::resolve_epsilon(scene, epsilon_given, softness_given, where);
+    detail::resolve_epsilon(scene, given.find("simulation.epsilon")->second, given.find("simulation.softness")->second, where);
     detail::check_stiffness(scene, where);
     detail::check_layouts(scene, where);
     return scene;

@@ -99,12 +99,26 @@ struct FluidDef {
     friend bool operator==(const FluidDef&, const FluidDef&) = default;
 };
 
+// simulation.gravity given as expressions in the time t (muparser syntax, docs/scenes.md, "Time-dependent
+// gravity"): gravity = ["0.5 * sin(4 * t)", "-9.81"] shakes a tank sideways, in the tank's frame. Empty for a
+// constant gravity, DynamicsDef::gravity alone; when given, DynamicsDef::gravity is their value at t = 0,
+// which the layouts, the softness and the potential energy use, and the stepper adds g(t) − g(0) as its
+// body force (StepperDef::body_force) when an expression names t.
+struct GravityExpressions {
+    std::string x;
+    std::string y;
+
+    bool empty() const { return x.empty() && y.empty(); }
+    friend bool operator==(const GravityExpressions&, const GravityExpressions&) = default;
+};
+
 // [simulation]: the stepper's own DynamicsDef (stepper.hpp: gravity, ε, dt, walls, sub-steps, the
 // integrator), and how long the run is and the seed of its layouts.
 struct SimulationDef : DynamicsDef {
     long steps = 200;
     double end_time = 0.0;              // > 0: the run's length in seconds, steps = round(end_time / dt)
     double softness = 0.0;              // > 0: ε follows from it, S = ε² ρ |g| / h of fluid 0 (epsilon_for_softness)
+    GravityExpressions gravity_expressions;   // key simulation.gravity, when given as expressions in t
     std::uint64_t seed = 1;             // TOML integers are signed: at most 2^63 − 1 in a file
 
     friend bool operator==(const SimulationDef&, const SimulationDef&) = default;
@@ -148,6 +162,8 @@ struct OutputDef {
     bool frames = true;
     bool gif = true;
     int dump_every = 0;          // 0: only the final state
+    double frame_interval = 0.0; // > 0: seconds between frames, frame_every = round(frame_interval / dt)
+    double dump_interval = 0.0;  // > 0: seconds between dumps, dump_every = round(dump_interval / dt)
     bool shade_by_speed = false;
     CellEdges cell_edges = CellEdges::automatic;
     bool vtk = false;            // each frame's cells also as VTK PolyData, with a .pvd series (ParaView)
@@ -252,6 +268,10 @@ struct Simulation {
 // it is a whole number of steps within 1e-9 relative), else simulation.steps. A scene read from TOML already
 // has steps set so (docs/scenes.md, "[simulation]").
 long step_count(const SimulationDef& simulation);
+
+// The scene's gravity at time t: its gravity expressions' value (simulation.gravity_expressions), or the
+// constant simulation.gravity without them. Throws otfluid::Error if an expression fails or is not finite.
+Vec2 gravity_at(const SimulationDef& simulation, double t);
 
 // The softness S = ε² ρ |g| / h of a fluid (h = sqrt(mean target area)): how far a resting particle sits
 // below its cell's centroid, in cell sizes (docs/scenes.md).
