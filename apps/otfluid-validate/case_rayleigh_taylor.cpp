@@ -63,18 +63,10 @@ Growth fit_cosh(const std::vector<double>& t, const std::vector<double>& a, doub
         for (std::size_t i = 0; i < t.size(); ++i) sum += std::pow(a[i] - amplitude * std::cosh(sigma * t[i]), 2);
         return sum;
     };
-    const double golden = (std::sqrt(5.0) - 1.0) / 2.0;
-    double x1 = hi - golden * (hi - lo), x2 = lo + golden * (hi - lo), A = 0.0;
-    double f1 = residual(x1, A), f2 = residual(x2, A);
-    for (int i = 0; i < 200; ++i) {
-        if (f1 < f2) {
-            hi = x2, x2 = x1, f2 = f1, x1 = hi - golden * (hi - lo), f1 = residual(x1, A);
-        } else {
-            lo = x1, x1 = x2, f1 = f2, x2 = lo + golden * (hi - lo), f2 = residual(x2, A);
-        }
-    }
+    double A = 0.0;
+    const double sigma = golden_section_minimum([&](double s) { return residual(s, A); }, lo, hi, 200);
     Growth growth;
-    growth.sigma = 0.5 * (lo + hi);
+    growth.sigma = sigma;
     growth.rms = std::sqrt(residual(growth.sigma, growth.amplitude) / static_cast<double>(t.size()));
     return growth;
 }

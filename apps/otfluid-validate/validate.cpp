@@ -219,6 +219,20 @@ double floor_front(const otfluid::PowerDiagram& diagram, std::span<const Vec2> s
     return front;
 }
 
+double golden_section_minimum(const std::function<double(double)>& f, double lo, double hi, int iterations) {
+    const double golden = (std::sqrt(5.0) - 1.0) / 2.0;
+    double x1 = hi - golden * (hi - lo), x2 = lo + golden * (hi - lo);
+    double f1 = f(x1), f2 = f(x2);
+    for (int i = 0; i < iterations; ++i) {
+        if (f1 < f2) {
+            hi = x2, x2 = x1, f2 = f1, x1 = hi - golden * (hi - lo), f1 = f(x1);
+        } else {
+            lo = x1, x1 = x2, f1 = f2, x2 = lo + golden * (hi - lo), f2 = f(x2);
+        }
+    }
+    return 0.5 * (lo + hi);
+}
+
 std::pair<double, double> linear_fit(const std::vector<double>& x, const std::vector<double>& y) {
     const double n = static_cast<double>(x.size());
     double sx = 0, sy = 0, sxx = 0, sxy = 0;

@@ -114,6 +114,9 @@ std::pair<double, double> semi_axes(const Inertia& inertia);
 double floor_front(const otfluid::PowerDiagram& diagram, std::span<const otfluid::Vec2> sites,
                    std::span<const double> weights, double floor, std::span<const int> fluid = {}, int only = -1);
 
+// The minimiser of a unimodal f on [lo, hi] by golden section: the middle of the bracket after `iterations`.
+double golden_section_minimum(const std::function<double(double)>& f, double lo, double hi, int iterations);
+
 // Least squares y ≈ a x + b: {a, b}.
 std::pair<double, double> linear_fit(const std::vector<double>& x, const std::vector<double>& y);
 
@@ -127,5 +130,6 @@ void case_dam_break(const CaseOptions& options);
 void case_stability(const CaseOptions& options);
 void case_air_remedy(const CaseOptions& options);
 void case_ghost_air(const CaseOptions& options);
+void case_sloshing(const CaseOptions& options);
 
 }  // namespace otfluid_validate
