@@ -75,9 +75,9 @@ void check_same(const SceneDef& a, const SceneDef& b) {
 
 TEST_CASE("presets: drop first, each parses and makes a simulation of the right size", "[scene]") {
     const std::vector<std::string> names = preset_names();
-    REQUIRE(names.size() == 6);
+    REQUIRE(names.size() == 7);
     CHECK(names[0] == "drop");
-    for (const char* expected : {"course", "dam-break", "two-drops", "tank", "rayleigh-taylor"})
+    for (const char* expected : {"course", "dam-break", "two-drops", "tank", "rayleigh-taylor", "sloshing"})
         CHECK(std::find(names.begin(), names.end(), expected) != names.end());
 
     for (const std::string& name : names) {

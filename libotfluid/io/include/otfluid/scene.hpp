@@ -225,7 +225,7 @@ void validate_scene(const SceneDef& scene);
 Obstacle obstacle_of(const Shape& shape);
 
 // Built-in presets (the files under scenes/, compiled in): drop (default), course, dam-break,
-// two-drops, tank, rayleigh-taylor.
+// two-drops, tank, rayleigh-taylor, sloshing.
 std::vector<std::string> preset_names();
 std::string_view preset_text(std::string_view name);  // throws otfluid::Error for an unknown name
 // The leading comment of a preset's file, without the '#' marks, as one paragraph.
