@@ -289,7 +289,9 @@ TEST_CASE("a finished run goes on with --steps to the files of the longer run, w
          {std::string("--preset drop --set fluid.0.particles=120 --vtk"),
           std::string("--preset drop --set fluid.0.particles=120 --set simulation.adaptive=true "
                       "--set 'simulation.integrator=\"verlet\"' --set simulation.max_relative_move=0.05"),
-          std::string("--preset rayleigh-taylor --set fluid.0.particles=60 --set fluid.1.particles=60 --solver lbfgs")}) {
+          std::string("--preset rayleigh-taylor --set fluid.0.particles=60 --set fluid.1.particles=60 --solver lbfgs"),
+          // A gravity in t: the resumed run's body force must see the same times, sub-steps included.
+          std::string("--preset sloshing --set fluid.0.particles=120 --set simulation.adaptive=true --set simulation.dt=0.012")}) {
         INFO(scene);
         const std::string run = scene + " --frame-every 4 --dump-every 10 --image-size 48 --quiet";
         fs::remove_all(folder / "whole");
