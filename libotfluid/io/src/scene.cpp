@@ -275,21 +275,22 @@ private:
         }
     }
 
-    // [[probe]]: points and stations inside the box and out of the obstacles, obstacles that exist, names
-    // that are distinct.
     // The run's length and the output intervals in seconds: whole numbers of steps; a scene built in code
     // gives its output intervals' counts too (end_time alone sets the length: step_count).
     void check_timed_counts() const {
         visit_timed_counts(scene_, [&](std::string_view count_key, const auto& count, std::string_view seconds_key,
                                        double seconds) {
             const double dt = scene_.simulation.dt;
-            const std::string why = whole_steps_error(seconds, dt, seconds_key, std::numeric_limits<std::decay_t<decltype(count)>>::max());
+            using Count = std::decay_t<decltype(count)>;
+            const std::string why = whole_steps_error(seconds, dt, seconds_key, std::numeric_limits<Count>::max());
             if (!why.empty()) fail_about(seconds_key, why);
             if (count_key != "simulation.steps" && seconds > 0.0 && dt > 0.0 && count != whole_steps(seconds, dt))
                 fail(count_key, std::to_string(count), disagreement(seconds_key, seconds, dt));
         });
     }
 
+    // [[probe]]: points and stations inside the box and out of the obstacles, obstacles that exist, names
+    // that are distinct.
     void check_probes() const {
         std::vector<std::string> columns;
         for (std::size_t k = 0; k < scene_.probes.size(); ++k) {

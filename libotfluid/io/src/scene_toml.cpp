@@ -476,13 +476,15 @@ private:
     // Two components, each a number (kept as its shortest text) or an expression string.
     void read_value(const toml::table& t, std::string_view prefix, std::string_view key, VelocityDef& out) {
         if (const toml::node* node = lookup(t, prefix, key))
-            std::tie(out.x, out.y) = components(dotted(prefix, key), *node, "an expression string (\"-100 * x\")").texts;
+            std::tie(out.x, out.y) =
+                components(dotted(prefix, key), *node, "an expression string (\"-100 * x\")").texts;
     }
     // simulation.gravity: two numbers, or components of which at least one is an expression string in t.
     void read_value(const toml::table& t, std::string_view prefix, std::string_view key, detail::GravityField& out) {
         const toml::node* node = lookup(t, prefix, key);
         if (node == nullptr) return;
-        const Components read = components(dotted(prefix, key), *node, "an expression string in t (\"0.5 * sin(4 * t)\")");
+        const Components read =
+            components(dotted(prefix, key), *node, "an expression string in t (\"0.5 * sin(4 * t)\")");
         out.expressions = {};
         if (read.numbers) out.value = vec(dotted(prefix, key), *node);
         else std::tie(out.expressions.x, out.expressions.y) = read.texts;   // the vector: their value at t = 0
@@ -639,7 +641,8 @@ SceneDef parse_scene_in(std::string_view toml_text, std::string_view source_name
     std::map<std::string, int, std::less<>> given;
     const auto note = [&](std::string_view key) { given[std::string(key)] = root.at_path(key).is_value() ? 1 : 0; };
     const SceneDef defaults;
-    detail::visit_timed_counts(defaults, [&](std::string_view count_key, const auto&, std::string_view seconds_key, double) {
+    detail::visit_timed_counts(defaults, [&](std::string_view count_key, const auto&, std::string_view seconds_key,
+                                             double) {
         note(count_key);
         note(seconds_key);
     });
@@ -658,12 +661,13 @@ SceneDef parse_scene_in(std::string_view toml_text, std::string_view source_name
     detail::visit_timed_counts(scene, [&](std::string_view count_key, auto& count, std::string_view seconds_key,
                                           double& seconds) {
         using Count = std::remove_reference_t<decltype(count)>;
-        count = static_cast<Count>(detail::resolve_timed_count(count, seconds, scene.simulation.dt, given.find(count_key)->second,
-                                                               given.find(seconds_key)->second, count_key, seconds_key,
-                                                               std::numeric_limits<Count>::max(), where));
+        count = static_cast<Count>(detail::resolve_timed_count(
+            count, seconds, scene.simulation.dt, given.find(count_key)->second, given.find(seconds_key)->second,
+            count_key, seconds_key, std::numeric_limits<Count>::max(), where));
     });
     (void)detail::round_particle_counts(scene, where);
-    detail::resolve_epsilon(scene, given.find("simulation.epsilon")->second, given.find("simulation.softness")->second, where);
+    detail::resolve_epsilon(scene, given.find("simulation.epsilon")->second, given.find("simulation.softness")->second,
+                            where);
     detail::check_stiffness(scene, where);
     detail::check_layouts(scene, where);
     return scene;
