@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
         {"stability", case_stability},       {"air-remedy", case_air_remedy},
         {"ghost-air", case_ghost_air},
         {"archimedes", case_archimedes},
+        {"sloshing", case_sloshing},
     };
     CLI::App app{"otfluid-validate: the reference cases of docs/validation.md, as CSV tables", "otfluid-validate"};
     std::vector<std::string> names;
