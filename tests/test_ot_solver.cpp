@@ -411,6 +411,51 @@ TEST_CASE("L-BFGS replaces a start that hides cells by equal weights at its mean
     CHECK(r.evaluations == static_cast<int>(r.error_history.size()) + 1);
 }
 
+TEST_CASE("Newton restarts a start that hides many cells from its weights' smooth part and finds the exact solution", "[ot][newton]") {
+    // (N11): the targets are the areas of the diagram at a smooth weight field W (affine in the height,
+    // as a hydrostatic pressure), so W is the solution (up to the gauge without air). The start is W with
+    // every fourth weight lowered by 1.6 spacings squared (those cells are hidden) and the others raised to
+    // keep the mean: its quadratic fit is W up to the perturbation's least-squares noise, closer than equal
+    // weights at its mean or the cold start, the restarts before (N11). (Measured: max errors 0.020 against
+    // 0.79 without air; 0.82 against 1.31 with it, where the small cells at the top feel the noise most.)
+    const auto sites = test::jittered_grid(20, 73);
+    const std::size_t n = sites.size();
+    for (const bool air : {false, true}) {
+        INFO((air ? "air" : "no air"));
+        std::vector<double> smooth(n);
+        for (std::size_t i = 0; i < n; ++i) smooth[i] = (air ? 2e-4 : 0.0) + 0.03 * (1.0 - sites[i].y);
+        DiagramDef d;
+        d.air_weight = air ? std::optional<double>(0.0) : std::nullopt;
+        const PowerDiagram exact = compute_power_diagram(sites, smooth, d);
+        std::vector<double> targets(n);
+        for (std::size_t i = 0; i < n; ++i) targets[i] = exact.cells[i].area;
+        REQUIRE(*std::min_element(targets.begin(), targets.end()) > 0.0);
+        std::vector<double> start = smooth;
+        for (std::size_t i = 0; i < n; ++i) start[i] += i % 4 == 0 ? -4e-3 : 4e-3 / 3.0;
+        const PowerDiagram at_start = compute_power_diagram(sites, start, d);
+        REQUIRE(std::count_if(at_start.cells.begin(), at_start.cells.end(), [](const Cell& c) { return c.empty(); }) > 10);
+        double mean = 0.0;
+        for (const double w : start) mean += w / static_cast<double>(n);
+        const double equal_error =
+            max_relative_area_error(compute_power_diagram(sites, std::vector<double>(n, mean), d), targets, air);
+        const double cold_error =
+            max_relative_area_error(compute_power_diagram(sites, cold_start_weights(targets, air), d), targets, air);
+        const OtResult r = solve_ot(sites, targets, make_def(OtMethod::newton, air, 1e-10), start);
+        INFO(r.reason);
+        REQUIRE(r.converged());
+        CHECK(r.start_had_empty_cells);
+        REQUIRE_FALSE(r.error_history.empty());
+        INFO("start error " << r.error_history.front() << ", equal weights " << equal_error << ", cold " << cold_error);
+        CHECK(r.error_history.front() < 0.75 * std::min(equal_error, cold_error));
+        // The solution is unique (up to a constant without air): the solve lands on W.
+        double shift = 0.0;
+        if (!air)
+            for (std::size_t i = 0; i < n; ++i) shift += (r.weights[i] - smooth[i]) / static_cast<double>(n);
+        for (std::size_t i = 0; i < n; ++i) smooth[i] += shift;
+        CHECK(max_abs_difference(r.weights, smooth) < 1e-9);
+    }
+}
+
 TEST_CASE("Newton reaches 1e-10 from a cold start with order of convergence at least 1.5", "[ot][newton]") {
     for (const std::size_t n : {1000, 10000}) {
         for (const bool clustered : {false, true}) {

@@ -7,10 +7,12 @@
 //   damped_step                 halve α until the areas stay above a floor and the dual rises enough (N9)-(N10)
 //                               (NewtonLineSearch::armijo) or the ℓ2 error falls (N6) (NewtonLineSearch::kmt)
 // and stops on the max relative area error.
+#include <Eigen/Dense>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <numeric>
 #include <string>
 
@@ -128,6 +130,51 @@ void raise_empty_cells(const OtProblem& problem, const PowerDiagram& diagram, st
     }
 }
 
+// (N11) The weights' smooth part: the least-squares fit of `weights` by a quadratic (degree 2) or affine
+// (degree 1) function of the site, q(y) = a + b·y + yᵀQy. A power diagram with w_i = q(y_i) is the Voronoi
+// diagram of the sites in the metric I − Q, mapped by an affine bijection, so while I − Q is positive
+// definite no cell is hidden, except where the box clips the mapped cell away. Q's eigenvalues are
+// capped at ½ to keep it so; with air w_i ≥ λ_i/π, the predictor's floor (S4), so every disk has a radius.
+// After an impact the fit keeps the pressure's large-scale gradient, which equal weights lose.
+std::vector<double> smooth_fit_weights(const OtProblem& problem, std::span<const double> weights, int degree) {
+    const std::size_t n = weights.size();
+    Vec2 centre;
+    for (const Vec2& y : problem.sites) centre += y / static_cast<double>(n);
+    const double scale = std::sqrt(problem.box_area());   // coordinates of order 1 for the normal equations
+    const Eigen::Index terms = degree == 2 ? 6 : 3;
+    const auto basis = [&](Vec2 y) {
+        const Vec2 d = (y - centre) / scale;
+        Eigen::VectorXd b(terms);
+        if (degree == 2) b << 1.0, d.x, d.y, d.x * d.x, d.x * d.y, d.y * d.y;
+        else b << 1.0, d.x, d.y;
+        return b;
+    };
+    Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(terms, terms);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(terms);
+    for (std::size_t i = 0; i < n; ++i) {
+        const Eigen::VectorXd b = basis(problem.sites[i]);
+        normal += b * b.transpose();
+        rhs += weights[i] * b;
+    }
+    const Eigen::VectorXd c = normal.ldlt().solve(rhs);
+    // In site coordinates Q = [[c3, c4/2], [c4/2, c5]] / scale².
+    Eigen::Matrix2d q = Eigen::Matrix2d::Zero();
+    if (degree == 2) {
+        q << c[3], 0.5 * c[4], 0.5 * c[4], c[5];
+        q /= scale * scale;
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(q);
+        q = eigen.eigenvectors() * eigen.eigenvalues().cwiseMin(0.5).asDiagonal() * eigen.eigenvectors().transpose();
+    }
+    std::vector<double> fitted(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vec2 d = problem.sites[i] - centre;
+        double w = c[0] + (c[1] * d.x + c[2] * d.y) / scale + q(0, 0) * d.x * d.x + 2.0 * q(0, 1) * d.x * d.y + q(1, 1) * d.y * d.y;
+        if (problem.def->free_surface) w = std::max(w, problem.targets[i] / std::numbers::pi);
+        fitted[i] = std::isfinite(w) ? w : 0.0;
+    }
+    return fitted;
+}
+
 bool has_empty_cell(const PowerDiagram& diagram) {
     return std::any_of(diagram.cells.begin(), diagram.cells.end(), [](const Cell& c) { return c.empty(); });
 }
@@ -165,7 +212,8 @@ constexpr std::size_t max_hidden_to_raise = 10;
 
 // The diagram Newton starts from, with no empty cell (its Jacobian row would vanish): the given weights,
 // else those weights with the empty cells raised (N7, up to three times: raising one cell can empty
-// another), else the cold start, else equal weights (each distinct site lies in its own cell). Empty
+// another), else their quadratic, then affine, fit in the sites (N11), else (with air) equal weights at
+// their mean, else the cold start, else equal weights (each distinct site lies in its own cell). Empty
 // when even that leaves a cell empty (a duplicated site); result.reason then says which.
 struct Start {
     PowerDiagram diagram;
@@ -199,9 +247,14 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
             problem.gauged_diagram(weights, start.diagram, result.profile);
             ++result.evaluations;
         }
-        // With air, equal weights at the warm start's mean keep every cell (N7) and the weights' scale, which
-        // after an impact is many times the cold start's λ/π: the solve from there is a third as long.
+        // The smooth part of the warm start (N11): quadratic, then affine, in the sites; they hide no cell and
+        // keep the pressure's gradient. Then, with air, equal weights at the warm start's mean keep every cell
+        // (N7) and the weights' scale, which after an impact is many times the cold start's λ/π.
         std::vector<std::vector<double>> fallbacks;
+        if (has_empty_cell(start.diagram)) {
+            fallbacks.push_back(smooth_fit_weights(problem, weights, 2));
+            fallbacks.push_back(smooth_fit_weights(problem, weights, 1));
+        }
         if (free_surface && warm_mean > 0.0) fallbacks.emplace_back(problem.size(), warm_mean);
         fallbacks.push_back(cold_start_weights(problem.targets, free_surface));
         fallbacks.emplace_back(problem.size(), free_surface ? problem.mean_target / 3.141592653589793 : 0.0);
