@@ -218,7 +218,12 @@ constexpr std::size_t max_hidden_to_raise = 10;
 struct Start {
     PowerDiagram diagram;
     bool ok = false;
+    // The damping's last α before the first step, which tries 2α (damped_step). A start that hid cells,
+    // repaired or replaced, is far from the solution: after an impact the full step was halved three times
+    // in most solves, so it tries ¼ first (N11).
+    double alpha = 1.0;
 };
+constexpr double restart_alpha = 0.125;
 
 Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& weights, OtResult& result) {
     const Stopwatch watch;
@@ -235,6 +240,7 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
             result.profile.start_ms += watch.milliseconds();
             return start;
         }
+        start.alpha = restart_alpha;
         double warm_mean = 0.0;
         for (const double w : weights) warm_mean += w / static_cast<double>(weights.size());
         // Raising cells one at a time mends a few hidden cells; a cluster of them (an impact) it does not, and
@@ -485,7 +491,7 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, New
     result.error_history.push_back(error);
     // ε0 of (N6): no accepted step may shrink a cell (or the air) below this.
     const double area_floor = 0.5 * std::min(problem.min_target, problem.smallest_area(diagram));
-    double alpha = 1.0;
+    double alpha = start.alpha;
     while (error > solver.tolerance) {
         if (result.evaluations >= solver.max_evaluations) break;
         Stopwatch watch;
