@@ -412,11 +412,11 @@ TEST_CASE("L-BFGS replaces a start that hides cells by equal weights at its mean
 }
 
 TEST_CASE("Newton restarts a start that hides many cells from its weights' smooth part and finds the exact solution", "[ot][newton]") {
-    // (N11): the targets are the areas of the diagram at a smooth weight field W (affine in the height,
+    // (S9): the targets are the areas of the diagram at a smooth weight field W (affine in the height,
     // as a hydrostatic pressure), so W is the solution (up to the gauge without air). The start is W with
     // every fourth weight lowered by 1.6 spacings squared (those cells are hidden) and the others raised to
     // keep the mean: its quadratic fit is W up to the perturbation's least-squares noise, closer than equal
-    // weights at its mean or the cold start, the restarts before (N11). (Measured: max errors 0.020 against
+    // weights at its mean or the cold start, the restarts before (S9). (Measured: max errors 0.020 against
     // 0.79 without air; 0.82 against 1.31 with it, where the small cells at the top feel the noise most.)
     const auto sites = test::jittered_grid(20, 73);
     const std::size_t n = sites.size();

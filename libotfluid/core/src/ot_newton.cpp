@@ -130,7 +130,7 @@ void raise_empty_cells(const OtProblem& problem, const PowerDiagram& diagram, st
     }
 }
 
-// (N11) The weights' smooth part: the least-squares fit of `weights` by a quadratic (degree 2) or affine
+// (S9) The weights' smooth part: the least-squares fit of `weights` by a quadratic (degree 2) or affine
 // (degree 1) function of the site, q(y) = a + b·y + yᵀQy. A power diagram with w_i = q(y_i) is the Voronoi
 // diagram of the sites in the metric I − Q, mapped by an affine bijection, so while I − Q is positive
 // definite no cell is hidden, except where the box clips the mapped cell away. Q's eigenvalues are
@@ -212,7 +212,7 @@ constexpr std::size_t max_hidden_to_raise = 10;
 
 // The diagram Newton starts from, with no empty cell (its Jacobian row would vanish): the given weights,
 // else those weights with the empty cells raised (N7, up to three times: raising one cell can empty
-// another), else their quadratic, then affine, fit in the sites (N11), else (with air) equal weights at
+// another), else their quadratic, then affine, fit in the sites (S9), else (with air) equal weights at
 // their mean, else the cold start, else equal weights (each distinct site lies in its own cell). Empty
 // when even that leaves a cell empty (a duplicated site); result.reason then says which.
 struct Start {
@@ -220,7 +220,7 @@ struct Start {
     bool ok = false;
     // The damping's last α before the first step, which tries 2α (damped_step). A start that hid cells,
     // repaired or replaced, is far from the solution: after an impact the full step was halved three times
-    // in most solves, so it tries ¼ first (N11).
+    // in most solves, so it tries ¼ first (S9).
     double alpha = 1.0;
 };
 constexpr double restart_alpha = 0.125;
@@ -253,7 +253,7 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
             problem.gauged_diagram(weights, start.diagram, result.profile);
             ++result.evaluations;
         }
-        // The smooth part of the warm start (N11): quadratic, then affine, in the sites; they hide no cell and
+        // The smooth part of the warm start (S9): quadratic, then affine, in the sites; they hide no cell and
         // keep the pressure's gradient. Then, with air, equal weights at the warm start's mean keep every cell
         // (N7) and the weights' scale, which after an impact is many times the cold start's λ/π.
         std::vector<std::vector<double>> fallbacks;
