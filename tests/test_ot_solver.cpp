@@ -453,6 +453,16 @@ TEST_CASE("Newton restarts a start that hides many cells from its weights' smoot
             for (std::size_t i = 0; i < n; ++i) shift += (r.weights[i] - smooth[i]) / static_cast<double>(n);
         for (std::size_t i = 0; i < n; ++i) smooth[i] += shift;
         CHECK(max_abs_difference(r.weights, smooth) < 1e-9);
+        // Asked to start from the smooth part (what the stepper does after large moves), the solve skips the
+        // diagram at the hiding start and is otherwise the same solve (without air up to the rounding of the
+        // gauge, which the plain solve applies before fitting).
+        OtDef smooth_def = make_def(OtMethod::newton, air, 1e-10);
+        smooth_def.smooth_start = true;
+        const OtResult s = solve_ot(sites, targets, smooth_def, start);
+        REQUIRE(s.converged());
+        CHECK_FALSE(s.start_had_empty_cells);
+        CHECK(s.evaluations + 1 == r.evaluations);
+        CHECK(max_abs_difference(s.weights, r.weights) < 1e-12);
     }
 }
 

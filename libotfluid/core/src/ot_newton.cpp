@@ -230,6 +230,10 @@ Start start_without_empty_cells(const OtProblem& problem, std::vector<double>& w
     const SolverDef& solver = problem.solver();
     const bool free_surface = problem.def->free_surface;
     Start start;
+    if (problem.def->smooth_start && !problem.def->stop_at_hidden_start) {
+        weights = smooth_fit_weights(problem, weights, 2);
+        start.alpha = restart_alpha;
+    }
     start.diagram = problem.gauged_diagram(weights, result.profile);
     ++result.evaluations;
     if (has_empty_cell(start.diagram)) {

@@ -225,12 +225,15 @@ OtResult Stepper::substep(Motion& m, const OtResult& at, double tau, bool keep_b
         report.status = walls;
         return {};
     }
-    report.profile.max_relative_move = std::max(report.profile.max_relative_move,
-                                                relative_move(at.diagram, def_.target_areas, m.positions, m.trial_positions));
+    const double moved = relative_move(at.diagram, def_.target_areas, m.positions, m.trial_positions);
+    report.profile.max_relative_move = std::max(report.profile.max_relative_move, moved);
 
     start = Clock::now();
     OtDef ot = ot_def(def_, keep_boundaries);
     ot.stop_at_hidden_start = stop_at_hidden_start;
+    // (S9): after a move this large relative to the neighbours the predicted start hides cells, and its
+    // diagram would be built only to be replaced.
+    ot.smooth_start = moved > smooth_start_move;
     const std::vector<double> initial =
         warm_start(def_, solver_, at, m.positions, m.trial_positions, m.weights, m.previous_weights, ot);
     report.profile.predict_ms += milliseconds_since(start);

@@ -108,6 +108,9 @@ struct OtDef {
     bool edge_midpoints = false;          // fill the diagrams' edge midpoints (what predict_weights needs)
     bool stop_at_hidden_start = false;    // Newton: a start that hides cells fails at once, unrepaired (the
                                           // adaptive step halves instead: docs/math.md, (S8))
+    bool smooth_start = false;            // Newton: start from the initial weights' quadratic fit in the sites,
+                                          // which hides no cell (docs/math.md, (S9)); the stepper asks for it
+                                          // after moves that would hide cells
     std::vector<Obstacle> obstacles;      // the fluid domain is the box minus these (otfluid/obstacles.hpp)
     SolverDef solver;
 };

@@ -5,7 +5,8 @@
 //     euler   v += τ a(x);   x += τ v                       (S1)-(S2), symplectic Euler
 //     verlet  v += τ/2 a(x); x += τ v; ...; v += τ/2 a(x')  (S7), kick-drift-kick, still one solve
 //     walls: mirrored position, normal velocity × −restitution
-//     solve the OT at x', started from the weights moved by the predictor (S4); an adaptive sub-step whose
+//     solve the OT at x', started from the weights moved by the predictor (S4), or from their quadratic fit
+//     in the sites after a move of over a cell size relative to a neighbour (S9); an adaptive sub-step whose
 //     start hides cells is rejected and halved (S8)
 // Each phase is timed into the StepReport's profile. The physical rules are the named functions below; their
 // loops live in libotfluid/core/src/stepper.cpp.
@@ -82,6 +83,10 @@ inline constexpr int max_substeps = 64;
 inline constexpr double adaptive_omega_dt = 0.5;
 // Rejections (halvings) of one adaptive sub-step before its solve repairs the hidden cells itself (S8).
 inline constexpr int max_rejections = 3;
+// A sub-step that moves a particle more than this many cell sizes relative to a neighbour starts its solve
+// from the smooth part of the warm start (S9): in drop, dam-break and two-drops such predicted starts hid
+// cells in 171 steps of 185.
+inline constexpr double smooth_start_move = 1.0;
 
 // The OT problem every solve of a stepper with this definition poses (for a solve outside the stepper).
 inline OtDef ot_def(const StepperDef& def, bool keep_boundaries = false) {
