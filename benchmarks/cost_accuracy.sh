@@ -7,8 +7,9 @@
 # process, alternating this build and the baseline build of 9271412, three runs each.
 #
 #   benchmarks/cost_accuracy.sh [BUILD_DIR [PARTS]]   BUILD_DIR: default build (the work tree's Release
-#                                                     build); PARTS: any of sweep, stability and
-#                                                     default-scene, comma-separated (default: all three)
+#                                                     build); PARTS: any of sweep, stability,
+#                                                     default-scene and starts, comma-separated (default:
+#                                                     the first three)
 #
 # OTFLUID_BASELINE_9271412 names the baseline's otfluid-run (default: build-bench/9271412, built from
 # `git archive 9271412` by this script). Writes benchmarks/results/cost_accuracy_steps.csv (one row per
@@ -132,5 +133,74 @@ for k in 1 2 3; do
     echo "$which,$k,$(echo "$t1 - $t0" | bc),$code,$evaluations,$load" >> "$results/default_scene_9271412.csv"
   done
 done
+fi
+# The solves after an impact (docs/math.md, (S9); docs/benchmarks.md, "Diagrams per output step after an
+# impact"): the three presets as they are (two-drops also at 200 steps, past its collision) with this build,
+# appended to results/splash_starts_steps.csv under the work tree's commit, then one summary row per run in
+# results/splash_starts.csv: diagrams per 0.0025 s (mean, worst, after the impact) and, where the sweep has a
+# reference, the errors up to its peak kinetic energy (centre of mass in box units, kinetic energy / peak).
+if [[ ,$parts, == *,starts,* ]]; then
+  label=$(git -C "$root" rev-parse --short HEAD)
+  starts=$results/splash_starts_steps.csv
+  for run in "drop 0" "dam-break 0" "two-drops 0" "two-drops 200"; do
+    read -r preset steps <<< "$run"
+    rm -f "$scratch/starts.csv"
+    "$bench" --threads 1 simulation --preset "$preset" --particles 0 --steps "$steps" --out "$scratch/starts.csv" 2>/dev/null ||
+      echo "cost_accuracy: $preset failed (its rows stop at its last good step)" >&2
+    "$python" -s - "$scratch/starts.csv" "$label" "$preset" "$starts" <<'EOF'
+import csv, os, sys
+source, label, preset, target = sys.argv[1:]
+columns = ["step", "time", "dt", "evaluations", "newton_steps", "rejected_steps", "start_had_empty_cells", "start_error",
+           "max_relative_move", "step_sizes", "com_x", "com_y", "kinetic_energy"]
+rows = list(csv.DictReader(open(source))) if os.path.exists(source) else []
+new = not os.path.exists(target)
+with open(target, "a", newline="") as f:
+    w = csv.writer(f)
+    if new:
+        w.writerow(["build", "preset", "steps"] + columns)
+    for r in rows:
+        w.writerow([label, preset, len(rows)] + [r[c] for c in columns])
+EOF
+  done
+  "$python" -s - "$starts" "$results/splash_starts.csv" "$results/cost_accuracy_steps.csv" <<'EOF'
+import csv, math, statistics, sys
+# argv: steps_csv summary_csv reference_steps_csv
+steps, out, reference = sys.argv[1:]
+ref = {}
+for r in csv.DictReader(open(reference)):
+    if r["run"] == "reference":
+        ref.setdefault(r["preset"], {})[round(float(r["time"]), 9)] = r
+runs = {}
+for r in csv.DictReader(open(steps)):
+    runs.setdefault((r["build"], r["preset"], r["steps"]), []).append(r)
+with open(out, "w", newline="") as f:
+    w = csv.writer(f)
+    w.writerow(["build", "preset", "steps", "dt", "diagrams", "per_0.0025s_mean", "per_0.0025s_worst",
+                "post_impact_from", "per_0.0025s_post_impact_mean", "hidden_starts", "com_error", "kinetic_error"])
+    for (build, preset, n), rows in runs.items():
+        dt = float(rows[0]["dt"])
+        per = 0.0025 / dt
+        ev = [int(r["evaluations"]) for r in rows]
+        com = ke = ""
+        if preset in ref:
+            rr = ref[preset]
+            peak = max(rr.values(), key=lambda q: float(q["kinetic_energy"]))
+            end = float(peak["time"])
+            inside = [r for r in rows if float(r["time"]) <= end + 1e-12 and round(float(r["time"]), 9) in rr]
+            c = max(math.hypot(float(r["com_x"]) - float(rr[round(float(r["time"]), 9)]["com_x"]),
+                               float(r["com_y"]) - float(rr[round(float(r["time"]), 9)]["com_y"])) for r in inside)
+            k = max(abs(float(r["kinetic_energy"]) - float(rr[round(float(r["time"]), 9)]["kinetic_energy"])) for r in inside)
+            com = f"{c:.4g}"
+            ke = f"{k / float(peak['kinetic_energy']):.4g}"
+            after = [r for r in rows if float(r["time"]) > end + 1e-12]
+            start = f"t > {end:g} (the reference's peak kinetic energy)"
+        else:
+            first = next(i for i, r in enumerate(rows) if r["start_had_empty_cells"] == "1" or float(r["max_relative_move"]) > 1)
+            after = rows[first:]
+            start = f"step {rows[first]['step']} (the first start over a cell of relative move or hiding cells)"
+        w.writerow([build, preset, n, f"{dt:g}", sum(ev), f"{statistics.mean(ev) * per:.2f}", f"{max(ev) * per:.3g}", start,
+                    f"{statistics.mean(int(r['evaluations']) for r in after) * per:.2f}",
+                    sum(r["start_had_empty_cells"] == "1" for r in rows), com, ke])
+EOF
 fi
 "$python" -s "$root/benchmarks/plot.py" "$results" "$root/docs/img"
