@@ -6,6 +6,7 @@
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
+#include <cmath>
 
 #include "ot_problem.hpp"
 #include "otfluid/error.hpp"
@@ -25,6 +26,41 @@ std::string not_built_in_reason(NewtonLinearSolver kind) {
 
 namespace otfluid::detail {
 
+bool preconditioned_cg(const SparseMatrix& jacobian, const Vector& rhs, double forcing, int max_iterations,
+                       const std::function<bool(const Vector&, Vector&)>& apply, Vector& x) {
+    const Eigen::Index n = rhs.size();
+    if (jacobian.rows() != n || jacobian.cols() != n) return false;
+    const double rhs_norm = rhs.norm();
+    x.setZero(n);
+    if (!(rhs_norm > 0.0)) return rhs_norm == 0.0;
+    const double goal = forcing * rhs_norm;
+    Vector residual = rhs;
+    Vector z(n);
+    if (!apply(residual, z)) return false;
+    Vector direction = z;
+    Vector product(n);
+    double rz = residual.dot(z);
+    for (int k = 1; k <= max_iterations; ++k) {
+        product.noalias() = jacobian * direction;
+        const double curvature = direction.dot(product);
+        if (!(curvature > 0.0) || !std::isfinite(rz)) return false;
+        const double step = rz / curvature;
+        x += step * direction;
+        residual -= step * product;
+        const double norm = residual.norm();
+        if (norm <= goal) return x.allFinite();
+        // The rate so far, (‖r_k‖/‖b‖)^(1/k), extrapolated: give up as soon as it would need more than the
+        // iterations allowed, so that a factor too far from J costs a few solves, not max_iterations.
+        const double progress = std::log(norm / rhs_norm);
+        if (k >= 2 && std::log(forcing) * k < max_iterations * progress) return false;
+        if (!apply(residual, z)) return false;
+        const double rz_next = residual.dot(z);
+        direction = z + (rz_next / rz) * direction;
+        rz = rz_next;
+    }
+    return false;
+}
+
 namespace {
 
 // Sparse LDLᵀ with AMD ordering: exact up to rounding, no pivoting needed since J is SPD.
@@ -38,7 +74,21 @@ public:
         }
         cholesky_.factorize(jacobian);
         profile.factorisation_ms += watch.milliseconds();
-        return cholesky_.info() == Eigen::Success;
+        factorised_ = cholesky_.info() == Eigen::Success;
+        return factorised_;
+    }
+    bool solve_near(const SparseMatrix& jacobian, const Vector& rhs, double forcing, int max_iterations, Vector& x,
+                    OtProfile& profile) override {
+        if (!factorised_ || cholesky_.rows() != jacobian.rows()) return false;
+        const Stopwatch watch;
+        const bool solved = preconditioned_cg(jacobian, rhs, forcing, max_iterations,
+                                              [&](const Vector& r, Vector& z) {
+                                                  z = cholesky_.solve(r);
+                                                  return true;
+                                              },
+                                              x);
+        profile.linear_solve_ms += watch.milliseconds();
+        return solved;
     }
     bool solve(const Vector& rhs, double, Vector& x, OtProfile& profile) override {
         const Stopwatch watch;
@@ -50,6 +100,7 @@ public:
 private:
     Eigen::SimplicialLDLT<SparseMatrix> cholesky_;
     PatternMemory pattern_;
+    bool factorised_ = false;
 };
 
 // An inexact Newton step. The forcing term must be tight: the Jacobian is an ill-conditioned graph

@@ -10,6 +10,7 @@
 
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <functional>
 #include <memory>
 #include <span>
 #include <vector>
@@ -38,9 +39,23 @@ public:
     virtual void set_geometry(std::span<const Vec2>) {}
     // Frees what only solves with the last factorisation need (the numeric factor), keeping what the next
     // factorise() can reuse; solve() is then invalid until the next factorise(). Newton calls it after its
-    // solve: at N = 10⁶ the factor is a third of the memory, and the diagrams of the line search follow.
+    // solve above 400 000 unknowns (ot_newton.cpp): at N = 10⁶ the factor is a third of the memory, and the
+    // diagrams of the line search follow; below that it keeps the factor for solve_near.
     virtual void release() {}
+    // Solves J x = b for a J near the last one factorised (Newton uses it for the later steps of one solve)
+    // by conjugate gradients preconditioned with that factorisation, to a relative
+    // residual of `forcing` in at most max_iterations: a few triangular solves where a factorisation would
+    // cost ten or more. False (x unspecified) when no factorisation is kept or CG does not get there in
+    // time; the caller then factorises J. Serial arithmetic in a fixed order: bitwise across thread counts.
+    // Its time goes to profile.linear_solve_ms.
+    virtual bool solve_near(const SparseMatrix&, const Vector&, double, int, Vector&, OtProfile&) { return false; }
 };
+
+// Conjugate gradients on J x = b (x from 0) with the preconditioner `apply` (z = M⁻¹ r; false: failed), to
+// ‖b − J x‖ ≤ forcing ‖b‖ in at most max_iterations. It gives up early when the residual's rate so far
+// would need more than max_iterations. True when it got there. Shared by the solvers' solve_near.
+bool preconditioned_cg(const SparseMatrix& jacobian, const Vector& rhs, double forcing, int max_iterations,
+                       const std::function<bool(const Vector&, Vector&)>& apply, Vector& x);
 
 // The implementation of `kind` (automatic must have been resolved); throws otfluid::Error for a solver this
 // build lacks (not_built_in_reason).

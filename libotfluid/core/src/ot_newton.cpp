@@ -32,6 +32,7 @@ struct NewtonWorkspace {
     PowerDiagram candidate;        // the line search's trial diagram; its memory is reused from trial to trial
     NewtonLinearSolver linear_solver_kind = NewtonLinearSolver::cholesky;
     std::unique_ptr<LinearSolver> linear_solver;
+    bool factor_from_this_solve = false;   // the solver holds a factor of this solve's own (solve_system)
 
     LinearSolver& solver_for(NewtonLinearSolver requested, std::size_t n) {
         const NewtonLinearSolver kind = resolved(requested, n);
@@ -311,15 +312,36 @@ void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std:
     for (int p : pins) workspace.rhs[p] = 0.0;
 }
 
+// Up to this many unknowns Newton keeps the last numeric factor between its steps, to precondition the
+// next step's system with it (solve_system). Above it the factor is freed after each solve: at N = 10⁶ it
+// is a third of the memory, and the line search's diagrams follow (docs/benchmarks.md, peak memory).
+constexpr std::size_t max_unknowns_to_keep_factor = 400000;
+// Conjugate-gradient iterations, each one solve with the kept factor and one product with J, that a later
+// step may spend before it factorises its own J: a factorisation costs about ten such solves at N = 10⁵.
+constexpr int near_iterations = 8;
+
 // Solves the assembled system into workspace.step; false if the matrix could not be factorised or the
 // solve failed (the Jacobian is SPD after pinning, so this means non-finite or degenerate input). An
-// iterative solver may stop at a relative residual of min(1e-4, error) (linear_solver.cpp).
-bool solve_system(const OtProblem& problem, double error, NewtonWorkspace& workspace, OtProfile& profile) {
+// iterative solver may stop at a relative residual of min(1e-4, error) (linear_solver.cpp). With
+// `reuse_factor` (a later step of the same solve, whose factor was kept) it first tries conjugate gradients
+// preconditioned with the last step's factor to that same residual, and factorises only when they do not
+// get there in near_iterations. Only within one solve: a solve's steps then depend on its own systems alone,
+// as a run resumed from a dump needs.
+bool solve_system(const OtProblem& problem, double error, bool reuse_factor, NewtonWorkspace& workspace,
+                  OtProfile& profile) {
     LinearSolver& solver = workspace.solver_for(problem.solver().linear_solver, problem.size());
     solver.set_geometry(problem.sites);
+    const double forcing = std::min(1e-4, error);
+    const bool keep_factor = problem.size() <= max_unknowns_to_keep_factor;
+    if (reuse_factor && keep_factor && workspace.factor_from_this_solve &&
+        solver.solve_near(workspace.jacobian, workspace.rhs, forcing, near_iterations, workspace.step, profile)) {
+        return true;
+    }
     const bool solved = solver.factorise(workspace.jacobian, profile) &&
-                        solver.solve(workspace.rhs, std::min(1e-4, error), workspace.step, profile);
-    solver.release();  // the line search's diagrams need the memory more than the factor does
+                        solver.solve(workspace.rhs, forcing, workspace.step, profile);
+    workspace.factor_from_this_solve = solved && keep_factor;
+    // Above the limit the line search's diagrams need the memory more than the factor does.
+    if (!keep_factor) solver.release();
     return solved;
 }
 
@@ -402,7 +424,8 @@ bool solve_predictor_system(const OtProblem& problem, const PowerDiagram& diagra
     const Stopwatch watch;
     assemble_system(problem, diagram, weights, workspace, area_shift);
     profile.jacobian_ms += watch.milliseconds();
-    if (!solve_system(problem, problem.solver().tolerance, workspace, profile)) return false;
+    workspace.factor_from_this_solve = false;
+    if (!solve_system(problem, problem.solver().tolerance, false, workspace, profile)) return false;
     step.assign(workspace.step.data(), workspace.step.data() + workspace.step.size());
     return true;
 }
@@ -412,6 +435,7 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, New
     OtResult result;
     // Cells of another solve's diagram may carry boundaries this one does not keep (OtProblem::diagram).
     workspace.candidate.cells.clear();
+    workspace.factor_from_this_solve = false;
     Start start = start_without_empty_cells(problem, weights, result);
     PowerDiagram diagram = std::move(start.diagram);
     double error = problem.error(diagram);
@@ -438,7 +462,7 @@ OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, New
         Stopwatch watch;
         assemble_system(problem, diagram, weights, workspace);
         result.profile.jacobian_ms += watch.milliseconds();
-        if (!solve_system(problem, error, workspace, result.profile))
+        if (!solve_system(problem, error, true, workspace, result.profile))
             return finish(OtStatus::singular, "the area Jacobian could not be factorised or solved");
         const Damping damping = damped_step(problem, area_floor, workspace, weights, diagram, error, alpha, result);
         if (damping == Damping::out_of_evaluations) break;
