@@ -39,7 +39,7 @@ public:
     virtual void set_geometry(std::span<const Vec2>) {}
     // Frees what only solves with the last factorisation need (the numeric factor), keeping what the next
     // factorise() can reuse; solve() is then invalid until the next factorise(). Newton calls it after its
-    // solve above 400 000 unknowns (ot_newton.cpp): at N = 10⁶ the factor is a third of the memory, and the
+    // solve above max_unknowns_to_spend_memory: at N = 10⁶ the factor is a third of the memory, and the
     // diagrams of the line search follow; below that it keeps the factor for solve_near.
     virtual void release() {}
     // Solves J x = b for a J near the last one factorised (Newton uses it for the later steps of one solve)
@@ -56,6 +56,11 @@ public:
 // would need more than max_iterations. True when it got there. Shared by the solvers' solve_near.
 bool preconditioned_cg(const SparseMatrix& jacobian, const Vector& rhs, double forcing, int max_iterations,
                        const std::function<bool(const Vector&, Vector&)>& apply, Vector& x);
+
+// Up to this many unknowns the solvers may spend memory to save time: Newton keeps the numeric factor between
+// its steps for solve_near, CHOLMOD gets its matrix permuted by a copy. Above it the memory rules (at
+// N = 10⁶ the factor is a third of the peak, and the peak is at its goal: docs/benchmarks.md).
+constexpr std::size_t max_unknowns_to_spend_memory = 400000;
 
 // The implementation of `kind` (automatic must have been resolved); throws otfluid::Error for a solver this
 // build lacks (not_built_in_reason).

@@ -100,10 +100,15 @@ public:
             if (factor_) cholmod_free_factor(&factor_, &common_);
             analysed_points_.assign(points_.begin(), points_.end());
             order_.clear();
-            if (geometric) {
-                order_ = nested_dissection_order(
-                    points_, std::span<const int>(jacobian.outerIndexPtr(), static_cast<std::size_t>(jacobian.cols()) + 1),
-                    std::span<const int>(jacobian.innerIndexPtr(), static_cast<std::size_t>(jacobian.nonZeros())));
+            slot_.clear();
+            if (geometric && static_cast<std::size_t>(jacobian.rows()) > max_unknowns_to_spend_memory) {
+                // No copy: CHOLMOD permutes J itself (the same bits, more time, less memory).
+                cholmod_sparse a = view(jacobian);
+                const std::vector<int> order = geometric_order(jacobian);
+                common_.method[0].ordering = CHOLMOD_GIVEN;
+                factor_ = cholmod_analyze_p(&a, const_cast<int*>(order.data()), nullptr, 0, &common_);
+            } else if (geometric) {
+                order_ = geometric_order(jacobian);
                 plan_permuted_lower(jacobian);
                 fill_permuted_lower(jacobian);
                 cholmod_sparse b = permuted_view();
@@ -134,6 +139,9 @@ public:
     bool solve(const Vector& rhs, double, Vector& x, OtProfile& profile) override {
         const Stopwatch watch;
         const bool solved = apply_factor(rhs, x);
+        // What the factorisation freed goes back before the line search's diagrams (release() does the
+        // same where Newton frees the factor itself).
+        return_free_memory();
         profile.linear_solve_ms += watch.milliseconds();
         return solved;
     }
@@ -149,6 +157,11 @@ public:
     }
 
 private:
+    std::vector<int> geometric_order(const SparseMatrix& jacobian) const {
+        return nested_dissection_order(
+            points_, std::span<const int>(jacobian.outerIndexPtr(), static_cast<std::size_t>(jacobian.cols()) + 1),
+            std::span<const int>(jacobian.innerIndexPtr(), static_cast<std::size_t>(jacobian.nonZeros())));
+    }
     // x = J⁻¹ b with the kept numeric factor (of P J Pᵀ with the geometric order P).
     bool apply_factor(const Vector& rhs, Vector& x) {
         const SerialOpenMpRegions serial;
@@ -178,7 +191,8 @@ private:
         return solved && x.allFinite();
     }
 
-    // The lower triangle of P J Pᵀ, column k = J's column order_[k], handed to CHOLMOD in its natural order:
+    // Up to max_unknowns_to_spend_memory:
+    // the lower triangle of P J Pᵀ, column k = J's column order_[k], handed to CHOLMOD in its natural order:
     // CHOLMOD would otherwise form it from J by two permuted transposes in each factorisation, and more in
     // each analysis, a tenth of a cold solve at N = 10⁵ (docs/benchmarks.md). Its etree, supernodes and
     // numeric factor are those of CHOLMOD's own permutation by order_, so the results are the same bits.

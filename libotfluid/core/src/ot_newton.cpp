@@ -312,10 +312,6 @@ void assemble_system(const OtProblem& problem, const PowerDiagram& diagram, std:
     for (int p : pins) workspace.rhs[p] = 0.0;
 }
 
-// Up to this many unknowns Newton keeps the last numeric factor between its steps, to precondition the
-// next step's system with it (solve_system). Above it the factor is freed after each solve: at N = 10⁶ it
-// is a third of the memory, and the line search's diagrams follow (docs/benchmarks.md, peak memory).
-constexpr std::size_t max_unknowns_to_keep_factor = 400000;
 // Conjugate-gradient iterations, each one solve with the kept factor and one product with J, that a later
 // step may spend before it factorises its own J: a factorisation costs about ten such solves at N = 10⁵.
 constexpr int near_iterations = 8;
@@ -332,7 +328,9 @@ bool solve_system(const OtProblem& problem, double error, bool reuse_factor, New
     LinearSolver& solver = workspace.solver_for(problem.solver().linear_solver, problem.size());
     solver.set_geometry(problem.sites);
     const double forcing = std::min(1e-4, error);
-    const bool keep_factor = problem.size() <= max_unknowns_to_keep_factor;
+    // Up to max_unknowns_to_spend_memory the last numeric factor stays between the steps, to precondition
+    // the next step's system; above, it is freed after each solve (the line search's diagrams follow).
+    const bool keep_factor = problem.size() <= max_unknowns_to_spend_memory;
     if (reuse_factor && keep_factor && workspace.factor_from_this_solve &&
         solver.solve_near(workspace.jacobian, workspace.rhs, forcing, near_iterations, workspace.step, profile)) {
         return true;
