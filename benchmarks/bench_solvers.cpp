@@ -5,6 +5,7 @@
 //   otfluid-bench-solvers goal --n 100000 --problem blob --tolerance 1e-6 --out goals.csv
 //   otfluid-bench-solvers simulation --particles 10000 --steps 100 --tolerance 1e-8 --out steps.csv
 //   otfluid-bench-solvers simulation --preset drop --particles 0 --steps 0 --warm-start previous --out drop.csv
+//   otfluid-bench-solvers persistence --n 100000 --out persistence.csv     (what an incremental diagram could keep)
 //
 // Timing. OtResult's profile gives the phases of a whole solve, not each evaluation. `convergence` therefore
 // runs one solve to the finest tolerance (its error history gives the evaluations to every tolerance)
@@ -517,6 +518,86 @@ int run_simulation(const SimulationOptions& o) {
     return 0;
 }
 
+// ---------------------------------------------------------------------------------------------------
+// persistence: how much of a power diagram survives from one Newton iterate to the next (a cold solve of
+// `goal`'s problem) and from one time step's solution to the next (a preset), which is what an
+// incremental diagram (issue 18) could keep instead of rebuilding. One row per pair of diagrams.
+
+struct PersistenceOptions {
+    std::size_t n = 10000;
+    std::string problem = "uniform";
+    std::string preset;          // non-empty: the time steps of this preset instead of a cold solve
+    int particles = 0;           // fluid.0.particles (0: the preset's)
+    long steps = 20;
+    std::string out = "-";
+};
+
+// Of b's edges (pairs of cells sharing a boundary of positive length), how many a had too; and how many
+// cells are empty in exactly one of the two (a site hidden or shown again).
+struct Overlap {
+    std::size_t edges = 0, kept = 0, toggled = 0;
+};
+
+Overlap overlap(const PowerDiagram& a, const PowerDiagram& b) {
+    Overlap o;
+    o.edges = b.edges.size();
+    std::size_t k = 0;
+    for (const SharedEdge& e : b.edges) {
+        while (k < a.edges.size() && (a.edges[k].i < e.i || (a.edges[k].i == e.i && a.edges[k].j < e.j))) ++k;
+        if (k < a.edges.size() && a.edges[k].i == e.i && a.edges[k].j == e.j) ++o.kept;
+    }
+    for (std::size_t i = 0; i < std::min(a.cells.size(), b.cells.size()); ++i)
+        if (a.cells[i].empty() != b.cells[i].empty()) ++o.toggled;
+    return o;
+}
+
+int run_persistence(const PersistenceOptions& o) {
+    CsvOut out(o.out, "source,n,pair,error_before,error_after,edges,kept_edges,kept_fraction,cells_shown_or_hidden");
+    const auto row = [&](const std::string& source, std::size_t n, long pair, double before, double after,
+                         const Overlap& v) {
+        out.row({source, std::to_string(n), std::to_string(pair), number(before), number(after), std::to_string(v.edges),
+                 std::to_string(v.kept), number(static_cast<double>(v.kept) / static_cast<double>(std::max<std::size_t>(1, v.edges))),
+                 std::to_string(v.toggled)});
+    };
+    if (o.preset.empty()) {
+        // A solve stopped after k diagrams returns its last accepted iterate: k = 1, 2, … shows them all.
+        GoalOptions g;
+        g.n = o.n;
+        g.problem = o.problem;
+        const Problem p = make_goal_problem(g);
+        std::optional<OtResult> previous;
+        long pair = 0;
+        for (int k = 1; k <= 200; ++k) {
+            const OtDef def = make_def(OtMethod::newton, p.free_surface, 1e-6, k);
+            OtResult r = solve_ot(p.sites, p.targets, def);
+            if (previous && r.newton_steps == previous->newton_steps) continue;   // a rejected trial
+            if (previous) row(o.problem + " newton", p.sites.size(), ++pair, previous->max_relative_area_error,
+                              r.max_relative_area_error, overlap(previous->diagram, r.diagram));
+            const bool done = r.converged();
+            previous = std::move(r);
+            if (done) break;
+        }
+        return 0;
+    }
+    std::vector<std::string> overrides;
+    if (o.particles > 0) overrides.push_back("fluid.0.particles=" + std::to_string(o.particles));
+    const SceneDef scene = preset_scene(o.preset, overrides);
+    Simulation sim = make_simulation(scene);
+    Stepper stepper(sim.stepper, sim.state);
+    if (!stepper.initial_report().ok()) throw Error("the initial solve failed: " + stepper.initial_report().message);
+    PowerDiagram before = stepper.solve().diagram;
+    double error = stepper.solve().max_relative_area_error;
+    for (long k = 1; k <= o.steps; ++k) {
+        const StepReport report = stepper.step();
+        if (!report.ok()) throw Error("step " + std::to_string(k) + " failed: " + report.message);
+        const OtResult& r = stepper.solve();
+        row(o.preset + " steps", r.diagram.cells.size(), k, error, r.max_relative_area_error, overlap(before, r.diagram));
+        before = r.diagram;
+        error = r.max_relative_area_error;
+    }
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -566,11 +647,21 @@ int main(int argc, char** argv) {
     s->add_option("--set", sim.overrides, "more scene overrides key=value (repeat)");
     s->add_option("--out", sim.out, "CSV to append to (- for stdout)");
 
+    PersistenceOptions persistence;
+    CLI::App* q = app.add_subcommand("persistence", "edges kept from one Newton iterate (or time step) to the next");
+    q->add_option("--n", persistence.n, "sites (a cold solve of goal's problem)");
+    q->add_option("--problem", persistence.problem, "uniform | blob");
+    q->add_option("--preset", persistence.preset, "a preset's time steps instead of a cold solve");
+    q->add_option("--particles", persistence.particles, "fluid.0.particles (0: the preset's)");
+    q->add_option("--steps", persistence.steps, "time steps (with --preset)");
+    q->add_option("--out", persistence.out, "CSV to append to (- for stdout)");
+
     CLI11_PARSE(app, argc, argv);
     try {
         if (threads > 0) set_thread_count(threads);
         if (c->parsed()) return run_convergence(conv);
         if (g->parsed()) return run_goal(goal);
+        if (q->parsed()) return run_persistence(persistence);
         return run_simulation(sim);
     } catch (const std::exception& e) {
         std::cerr << "otfluid-bench-solvers: " << e.what() << "\n";
