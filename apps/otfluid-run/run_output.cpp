@@ -65,6 +65,7 @@ void visit_metrics_columns(const MetricsRow& row, const MetricsColumns& columns,
         v("interior_air", air.interior_air);
         v("fluid_fraction", air.fluid_fraction());
     }
+    if (columns.surface) v("surface_energy", row.energies.surface);
     for (std::size_t k = 0; k < columns.extra.size(); ++k)
         v(columns.extra[k], k < row.extra.size() ? row.extra[k] : 0.0);
 }
@@ -102,7 +103,7 @@ std::string duration_text(double ms) {
 
 bool MetricsRow::finite() const {
     bool all = true;
-    MetricsColumns every{.interior_air = true, .extra = {}};
+    MetricsColumns every{.interior_air = true, .surface = true, .extra = {}};
     every.extra.resize(extra.size());
     visit_metrics_columns(*this, every, [&](std::string_view, const auto& value) {
         using Value = std::remove_cvref_t<decltype(value)>;
@@ -115,6 +116,7 @@ bool MetricsRow::finite() const {
 MetricsColumns metrics_columns(const otfluid::SceneDef& scene) {
     MetricsColumns columns;
     columns.interior_air = scene.output.interior_air;
+    for (const otfluid::FluidDef& fluid : scene.fluids) columns.surface = columns.surface || fluid.surface_tension > 0.0;
     columns.extra = otfluid::probe_columns(scene.probes);   // [[probe]] (otfluid/probes.hpp)
     return columns;
 }

@@ -42,6 +42,7 @@ struct MetricsRow {
 // MetricsRow::extra in measure()).
 struct MetricsColumns {
     bool interior_air = false;
+    bool surface = false;             // surface_energy: a fluid has surface tension (docs/math.md, (C1))
     std::vector<std::string> extra;
 };
 MetricsColumns metrics_columns(const otfluid::SceneDef& scene);

@@ -20,6 +20,19 @@
 
 namespace otfluid::detail {
 
+// A factorisation of J at one diagram kept for a second right-hand side there (hold_jacobian_at below):
+// surface tension's solve and then the predictor's share it (docs/math.md, (C6)). It has its own solver,
+// so that Newton's factorisations in between cannot overwrite it.
+struct HeldJacobian {
+    std::vector<Vec2> sites;           // the diagram it was factorised at: its sites and weights
+    std::vector<double> weights;
+    std::vector<int> group;            // the pinned system's groups and pins (N4)-(N5)
+    std::vector<int> pins;
+    NewtonLinearSolver kind = NewtonLinearSolver::cholesky;
+    std::unique_ptr<LinearSolver> solver;
+    bool valid = false;
+};
+
 // The linear system of one Newton step and its solver, kept from one step (and one solve) to the next.
 struct NewtonWorkspace {
     std::vector<double> coupling;      // per diagram edge: its off-diagonal Jacobian entry (0: no coupling)
@@ -32,6 +45,7 @@ struct NewtonWorkspace {
     PowerDiagram candidate;        // the line search's trial diagram; its memory is reused from trial to trial
     NewtonLinearSolver linear_solver_kind = NewtonLinearSolver::cholesky;
     std::unique_ptr<LinearSolver> linear_solver;
+    HeldJacobian held;
 
     LinearSolver& solver_for(NewtonLinearSolver requested, std::size_t n) {
         const NewtonLinearSolver kind = resolved(requested, n);
@@ -404,6 +418,52 @@ bool solve_predictor_system(const OtProblem& problem, const PowerDiagram& diagra
     profile.jacobian_ms += watch.milliseconds();
     if (!solve_system(problem, problem.solver().tolerance, workspace, profile)) return false;
     step.assign(workspace.step.data(), workspace.step.data() + workspace.step.size());
+    return true;
+}
+
+bool holds_jacobian_at(const NewtonWorkspace& workspace, std::span<const Vec2> sites, std::span<const double> weights) {
+    const HeldJacobian& held = workspace.held;
+    return held.valid && std::equal(sites.begin(), sites.end(), held.sites.begin(), held.sites.end()) &&
+           std::equal(weights.begin(), weights.end(), held.weights.begin(), held.weights.end());
+}
+
+void release_held_jacobian(NewtonWorkspace& workspace) {
+    HeldJacobian& held = workspace.held;
+    held.valid = false;
+    if (held.solver) held.solver->release();
+}
+
+bool solve_with_held_jacobian(const OtProblem& problem, const PowerDiagram& diagram, std::span<const double> weights,
+                              std::span<const double> rhs, NewtonWorkspace& workspace, std::vector<double>& x,
+                              OtProfile& profile) {
+    HeldJacobian& held = workspace.held;
+    const std::size_t n = problem.size();
+    if (!holds_jacobian_at(workspace, problem.sites, weights)) {
+        held.valid = false;
+        const Stopwatch watch;
+        assemble_system(problem, diagram, weights, workspace);
+        held.group = cell_groups(n, diagram, workspace.coupling);
+        held.pins = pinned_sites(diagram, held.group, problem.def->free_surface);
+        profile.jacobian_ms += watch.milliseconds();
+        const NewtonLinearSolver kind = resolved(problem.solver().linear_solver, n);
+        if (!held.solver || kind != held.kind) {
+            held.solver = make_linear_solver(kind);
+            held.kind = kind;
+        }
+        held.sites.assign(problem.sites.begin(), problem.sites.end());
+        held.weights.assign(weights.begin(), weights.end());
+        held.solver->set_geometry(held.sites);
+        if (!held.solver->factorise(workspace.jacobian, profile)) return false;
+        held.valid = true;
+    }
+    // The right-hand side pinned and projected as Newton's (N4)-(N5).
+    Vector b(static_cast<Eigen::Index>(n));
+    for (std::size_t i = 0; i < n; ++i) b[static_cast<Eigen::Index>(i)] = rhs[i];
+    project_group_means(b, held.group, held.pins);
+    for (int p : held.pins) b[p] = 0.0;
+    Vector solution;
+    if (!held.solver->solve(b, std::min(1e-4, problem.solver().tolerance), solution, profile)) return false;
+    x.assign(solution.data(), solution.data() + solution.size());
     return true;
 }
 

@@ -92,6 +92,16 @@ bool solve_predictor_system(const OtProblem& problem, const PowerDiagram& diagra
                             std::span<const double> area_shift, NewtonWorkspace& workspace, std::vector<double>& step,
                             OtProfile& profile);
 OtResult solve_newton(const OtProblem& problem, std::vector<double> weights, NewtonWorkspace& workspace);
+// J(w) x = rhs at `diagram` (the Jacobian of (N1)-(N2), pinned and projected as Newton's system (N3)-(N5)),
+// with a factorisation the workspace keeps for more right-hand sides at the same sites and weights:
+// surface tension's solve and then the predictor's share one (docs/math.md, (C6)). False if J could not
+// be factorised or the solve failed. holds_jacobian_at tells whether a factorisation at those sites and
+// weights is held; release_held_jacobian frees it.
+bool solve_with_held_jacobian(const OtProblem& problem, const PowerDiagram& diagram, std::span<const double> weights,
+                              std::span<const double> rhs, NewtonWorkspace& workspace, std::vector<double>& x,
+                              OtProfile& profile);
+bool holds_jacobian_at(const NewtonWorkspace& workspace, std::span<const Vec2> sites, std::span<const double> weights);
+void release_held_jacobian(NewtonWorkspace& workspace);
 
 // Milliseconds on a steady clock, for the phases of OtProfile.
 class Stopwatch {

@@ -189,6 +189,23 @@ WeightPrediction OtSolver::predict_weights(const OtResult& previous, std::span<c
     return detail::predict_weights(problem, previous, moves, *workspace_->newton);
 }
 
+std::vector<double> OtSolver::solve_area_jacobian(const OtResult& at, std::span<const Vec2> sites,
+                                                  std::span<const double> rhs, std::span<const double> target_areas,
+                                                  const OtDef& def, OtProfile* profile) {
+    if (at.weights.size() != sites.size() || at.diagram.cells.size() != sites.size() || rhs.size() != sites.size())
+        throw Error("area Jacobian solve: the solve has " + count_text(static_cast<long>(at.weights.size()), "weight") +
+                    " and " + count_text(static_cast<long>(at.diagram.cells.size()), "cell") + ", the right-hand side " +
+                    count_text(static_cast<long>(rhs.size()), "entry") + ", for " +
+                    count_text(static_cast<long>(sites.size()), "site"));
+    const detail::OtProblem problem = detail::make_problem(sites, target_areas, def, at.weights);
+    OtProfile ignored;
+    std::vector<double> x;
+    if (!detail::solve_with_held_jacobian(problem, at.diagram, at.weights, rhs, *workspace_->newton, x,
+                                          profile ? *profile : ignored))
+        return {};
+    return x;
+}
+
 OtResult solve_ot(std::span<const Vec2> sites, std::span<const double> target_areas, const OtDef& def,
                   std::span<const double> initial_weights) {
     return OtSolver().solve(sites, target_areas, def, initial_weights);

@@ -50,6 +50,7 @@ void check_stepper_input(const StepperDef& def, State& state) {
             throw Error("stepper: fluid index " + std::to_string(f) + " has no density");
     if (!(def.dt > 0.0) || !(def.epsilon > 0.0)) throw Error("stepper: dt and epsilon must be positive");
     if (def.adaptive && !(def.max_relative_move > 0.0)) throw Error("stepper: max_relative_move must be positive");
+    check_surface_tension(def);
 }
 
 void add_gravity(const StepperDef& def, std::span<Vec2> accelerations) {
@@ -174,6 +175,7 @@ Energies energies_of(const StepperDef& def, const State& state, const PowerDiagr
         e.potential -= mass * dot(g, state.positions[i] - reference);
         e.spring += diagram.cells[i].second_moment * inverse_2eps2;
     }
+    e.surface = surface_energy_of(def, state.fluid, diagram);
     return e;
 }
 

@@ -158,6 +158,14 @@ private:
                  "only layout = \"file\" reads a file (this fluid's layout is " + toml_value(fluid.layout) + ")");
         if (fluid.layout == Layout::file && fluid.file.empty())
             fail(dotted(key, "file"), toml_value(fluid.file), "layout = \"file\" needs the file to read the particles from");
+        // Surface tension is an energy of the free surface (docs/math.md, (C1)): a fluid that fills the box has none.
+        if (fluid.surface_tension > 0.0 && !scene_.free_surface())
+            fail(dotted(key, "surface_tension"), format_number(fluid.surface_tension),
+                 "surface tension needs a free surface, but the fluids fill the box; leave air (a fluid volume below "
+                 "the box's) or set it to 0");
+        if (fluid.surface_tension > 0.0 && !scene_.obstacles.empty())
+            fail(dotted(key, "surface_tension"), format_number(fluid.surface_tension),
+                 "surface tension cannot be combined with [[obstacle]] yet; remove the obstacles or set it to 0");
         if (fluid.layout == Layout::hydrostatic || fluid.layout == Layout::file) return;
         const std::vector<int> counts = particles_per_shape(fluid.region, fluid.particles);
         for (std::size_t s = 0; s < counts.size(); ++s)
@@ -603,6 +611,12 @@ StepperDef stepper_def_of(const SceneDef& scene) {
     static_cast<DynamicsDef&>(stepper) = scene.simulation;   // [simulation] is the stepper's own definition
     stepper.solver = scene.solver;
     for (const Shape& shape : scene.obstacles) stepper.obstacles.push_back(obstacle_of(shape));
+    // Surface tension (C1): set only when some fluid has it, so that a scene without it pays nothing.
+    for (const FluidDef& fluid : scene.fluids)
+        if (fluid.surface_tension > 0.0) {
+            for (const FluidDef& each : scene.fluids) stepper.surface_tensions.push_back(each.surface_tension);
+            break;
+        }
     return stepper;
 }
 

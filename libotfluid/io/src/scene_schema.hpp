@@ -247,6 +247,7 @@ void visit_fields(Def& d, Visitor&& v) {
     v("lattice", d.lattice, NoLimit{});
     v("velocity", d.velocity, Expressions{});
     v("file", d.file, NoLimit{});
+    v("surface_tension", d.surface_tension, NonNegative{});
 }
 
 // A shape's keys besides `shape` (its kind), which depend on the kind.

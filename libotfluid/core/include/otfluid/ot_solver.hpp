@@ -198,6 +198,16 @@ public:
     WeightPrediction predict_weights(const OtResult& previous, std::span<const Vec2> sites, std::span<const Vec2> moves,
                                      std::span<const double> target_areas, const OtDef& def);
 
+    // Solves J_w μ = rhs with the area Jacobian of (N1)-(N2) at `at`, a solve of this problem at `sites`,
+    // pinned and projected as Newton's system (N3)-(N5), and keeps the factorisation: predict_weights from
+    // the same solve reuses it instead of factorising again (docs/math.md, (C6)); any other solve or
+    // prediction frees it. Empty when J could not be factorised or the solve failed; the time goes to
+    // *profile's jacobian, factorisation and linear-solve phases when given. Throws otfluid::Error when
+    // the sizes differ.
+    std::vector<double> solve_area_jacobian(const OtResult& at, std::span<const Vec2> sites,
+                                            std::span<const double> rhs, std::span<const double> target_areas,
+                                            const OtDef& def, OtProfile* profile = nullptr);
+
 private:
     struct Workspace;
     std::unique_ptr<Workspace> workspace_;
@@ -233,6 +243,12 @@ struct DualEvaluation {
 // with a free surface, the arcs (Cell::arc_normal). `diagram` must be the one at `sites`.
 [[nodiscard]] std::vector<double> area_change_of_moves(const PowerDiagram& diagram, std::span<const Vec2> sites,
                                                        std::span<const Vec2> moves);
+
+// The transposed product of area_change_of_moves: J_yᵀ μ, the site gradient of Σ_i μ_i |C_i| at fixed
+// weights (docs/math.md, (C7)); surface tension's force through the transport needs it. Same diagram
+// requirements as area_change_of_moves.
+[[nodiscard]] std::vector<Vec2> area_change_of_moves_transposed(const PowerDiagram& diagram, std::span<const Vec2> sites,
+                                                                std::span<const double> multipliers);
 
 // The Jacobian of the cell areas with respect to the weights (eq. (N1)-(N2)), as (row, col, value)
 // entries: off-diagonal −ℓ_ij / (2|y_i − y_j|), diagonal their negated row sum plus L_i^arc / (2 r_i),

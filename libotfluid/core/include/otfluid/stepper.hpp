@@ -73,6 +73,7 @@ struct StepperDef : DynamicsDef {
     WarmStart warm_start = WarmStart::predicted;
     SolverDef solver;                     // how every OT solve is done
     std::vector<Obstacle> obstacles;      // fixed, inside the box: the fluid domain is the box minus these
+    std::vector<double> surface_tensions; // per fluid σ ≥ 0 (N/m), or one for all; empty or all 0: none (C1)
 };
 
 // The most sub-steps a step is split into: a blown-up velocity must not make a step take forever.
@@ -90,6 +91,7 @@ inline OtDef ot_def(const StepperDef& def, bool keep_boundaries = false) {
     ot.free_surface = def.free_surface;
     ot.keep_boundaries = keep_boundaries;
     ot.edge_midpoints = def.warm_start == WarmStart::predicted;   // the next step's predictor reads them
+    for (const double sigma : def.surface_tensions) ot.edge_midpoints = ot.edge_midpoints || sigma > 0.0;   // (C7)
     ot.solver = def.solver;
     ot.obstacles = def.obstacles;
     return ot;
@@ -167,12 +169,13 @@ struct [[nodiscard]] StepReport {
 
 // Energies of a state and its solve (docs/math.md, eq. (S3)): kinetic Σ ½ρ_iλ_i|v_i|², potential
 // −Σ ρ_iλ_i g·(x_i − x_ref) (= Σ ρ_iλ_i|g|(y_i − y_min) for downward gravity) and spring
-// Σ ∫_{C_i}|x − x_i|² dx / (2ε²).
+// Σ ∫_{C_i}|x − x_i|² dx / (2ε²), and with surface tension the surface Σ σ_i L_i^arc (C1), else 0.
 struct Energies {
     double kinetic = 0.0;
     double potential = 0.0;
     double spring = 0.0;
-    double total() const { return kinetic + potential + spring; }
+    double surface = 0.0;
+    double total() const { return kinetic + potential + spring + surface; }
 };
 
 // ---- The physical rules, one function each (libotfluid/core/src/stepper.cpp). A new force is one more
@@ -189,6 +192,17 @@ void add_gravity(const StepperDef& def, std::span<Vec2> accelerations);
 // (S1): the spring (c_i − x_i) / (ε² ρ_i) towards each cell's centroid in `diagram` (the solve at `positions`).
 void add_spring(const StepperDef& def, std::span<const int> fluid, const PowerDiagram& diagram,
                 std::span<const Vec2> positions, std::span<Vec2> accelerations);
+// Surface tension (docs/math.md, (C1)-(C8); otfluid/surface_tension.hpp): the force −dE/dx_i / m_i of
+// E = Σ σ_i L_i^arc through the transport, at `solve` (the solve at `positions`); nothing without σ > 0.
+// Its J_w factorisation is the one the next predictor reuses.
+bool has_surface_tension(const StepperDef& def);
+// The tensions against the definition: one per fluid (or one), finite and ≥ 0, and σ > 0 only with a free
+// surface and no obstacles; otfluid::Error naming the fluid and value otherwise.
+void check_surface_tension(const StepperDef& def);
+void add_surface_tension(const StepperDef& def, std::span<const int> fluid, OtSolver& solver, const OtResult& solve,
+                         std::span<const Vec2> positions, std::span<Vec2> accelerations);
+// Σ σ_i L_i^arc of a diagram (C1); 0 without surface tension.
+double surface_energy_of(const StepperDef& def, std::span<const int> fluid, const PowerDiagram& diagram);
 // v += τ a: a kick (a half kick of velocity Verlet with τ/2).
 void kick(double tau, std::span<const Vec2> accelerations, std::span<Vec2> velocities);
 // x += τ v: a drift.
@@ -307,10 +321,11 @@ private:
     };
 
     // The accelerations at `positions`, whose solve is `solve`: every force, one line each.
-    std::vector<Vec2> accelerations(const OtResult& solve, std::span<const Vec2> positions) const {
+    std::vector<Vec2> accelerations(const OtResult& solve, std::span<const Vec2> positions) {
         std::vector<Vec2> a(positions.size());
         add_gravity(def_, a);
         add_spring(def_, state_.fluid, solve.diagram, positions, a);
+        add_surface_tension(def_, state_.fluid, solver_, solve, positions, a);
         return a;
     }
 

@@ -93,6 +93,7 @@ struct FluidDef {
     VelocityDef velocity;
     std::string file;            // layout "file": a CSV with columns x, y (optional vx, vy, fluid)
     std::vector<Shape> region;   // a union of non-overlapping shapes
+    double surface_tension = 0.0;  // σ ≥ 0 in N/m (energy per length in 2D); 0: none (docs/math.md, (C1))
 
     double area() const;         // Σ shape areas
 
