@@ -272,3 +272,96 @@ TEST_CASE("fluid.N.surface_tension is read, checked, written and refused without
     CHECK_THROWS_WITH(preset_scene("rayleigh-taylor", std::vector<std::string>{"fluid.0.surface_tension=0.1"}),
                       Contains("fluid.0.surface_tension = 0.1") && Contains("needs a free surface"));
 }
+
+namespace {
+
+// A drop of radius 0.25 in the unit box, N = 120, ε = 0.02, σ = 1, without gravity, relaxed at rest: a
+// quench (a fifth of the step, velocities × 0.8 after each) while the layout's cloud of beads closes, then
+// a period of mode 2 with the velocities damped by γ = 2ω_2 (docs/validation.md, "Surface tension").
+struct RestingDrop {
+    double cut_pressure = 0.0;   // the springs' force on the upper half, over the diameter 2R
+    double stretch = 0.0;        // dL/dδ, the upper half moved up by δ with the areas re-solved
+    double capillary = 0.0;      // the mean μ of the cells within R/2 of the centre
+    double kinetic = 0.0;
+};
+RestingDrop resting_drop(double radius, double tension) {
+    SceneDef scene = parse_scene("name = \"laplace\"\n[simulation]\ngravity = [0.0, 0.0]\nepsilon = 0.02\n"
+                                 "integrator = \"verlet\"\n[solver]\ntolerance = 1e-8\n[[fluid]]\nparticles = 120\n"
+                                 "surface_tension = " + format_double(tension) + "\n"
+                                 "region = [{ shape = \"disk\", centre = [0.5, 0.5], radius = " + format_double(radius) + " }]\n",
+                                 "laplace.toml");
+    const double h = std::sqrt(std::numbers::pi * radius * radius / 120.0);
+    const double pi3 = std::numbers::pi * std::numbers::pi * std::numbers::pi;
+    scene.simulation.dt = 0.25 * std::sqrt(h * h * h / (pi3 * tension));   // (C9)
+    const Simulation simulation = make_simulation(scene);
+    const StepperDef& def = simulation.stepper;
+    State state = simulation.state;
+    const double omega = std::sqrt(6.0 * tension / (radius * radius * radius));
+    const long quench = 100;
+    const long damped = std::lround(2.0 * std::numbers::pi / omega / def.dt);
+    for (long k = 0; k < quench + damped; ++k) {
+        StepperDef d = def;
+        if (k < quench) d.dt = def.dt / 5.0;
+        Stepper stepper(d, state);
+        REQUIRE(stepper.step().ok());
+        state = stepper.state();
+        const double factor = k < quench ? 0.8 : 1.0 - 2.0 * omega * d.dt;
+        for (Vec2& v : state.velocities) v = factor * v;
+    }
+    const Stepper at_rest(def, state);
+    const double middle = at_rest.centre_of_mass().y;
+    RestingDrop drop;
+    for (std::size_t i = 0; i < state.positions.size(); ++i) {
+        const Cell& c = at_rest.solve().diagram.cells[i];
+        if (state.positions[i].y > middle)
+            drop.cut_pressure += c.area * (c.centroid.y - state.positions[i].y) / (def.epsilon * def.epsilon) / (2.0 * radius);
+        drop.kinetic += 0.5 * def.target_areas[i] * squared_norm(state.velocities[i]);
+    }
+    const auto length = [&](double delta) {
+        std::vector<Vec2> moved = state.positions;
+        for (Vec2& p : moved)
+            if (p.y > middle) p.y += delta;
+        const OtResult s = solve_ot(moved, def.target_areas, ot_def(def), at_rest.solve().weights);
+        REQUIRE(s.converged());
+        double l = 0.0;
+        for (const Cell& c : s.diagram.cells) l += c.arc_length;
+        return l;
+    };
+    drop.stretch = (length(1e-5) - length(-1e-5)) / 2e-5;
+    // The capillary pressure μ = ∂E/∂A of (C6), over the cells within R/2 of the centre (C10).
+    OtSolver solver;
+    const std::vector<double> t(state.positions.size(), tension);
+    const SurfaceEnergy e = surface_energy(at_rest.solve().diagram, state.positions, at_rest.solve().weights, def.box, t);
+    const std::vector<double> mu =
+        solver.solve_area_jacobian(at_rest.solve(), state.positions, e.d_weights, def.target_areas, ot_def(def));
+    REQUIRE(mu.size() == state.positions.size());
+    int inner = 0;
+    for (std::size_t i = 0; i < mu.size(); ++i)
+        if (norm(state.positions[i] - at_rest.centre_of_mass()) < 0.5 * radius) {
+            drop.capillary += mu[i];
+            ++inner;
+        }
+    drop.capillary /= inner;
+    return drop;
+}
+
+}  // namespace
+
+// At rest the drop's pressure is Laplace's σ/R (C8), in two parts (C10): the capillary μ = ∂E/∂A, and the
+// springs' pressure on the diameter, whose force 2R p_cut balances the surface's pull σ dL/dδ on the half
+// (C6). A smooth surface's length is stationary in area-keeping moves (dL/dδ = 0); at N = 120 the
+// scalloped one's is not (dL/dδ ≈ 0.8), and the springs carry about 40 % of σ/R. The balance is held to
+// 2 % (the relaxation leaves a kinetic energy below 1e-3 of the surface energy); the sum to 15 %: at this N
+// it is 1.09 σ/R, the free boundary 2.7 % longer than the circle, and the mean over the inner 30 cells
+// (docs/validation.md, "Surface tension": 1.0x at N = 250 … 1000).
+TEST_CASE("a small drop at rest holds Laplace's pressure sigma over R, capillary and spring parts together",
+          "[surface][laplace]") {
+    const double radius = 0.25, tension = 1.0;
+    const RestingDrop drop = resting_drop(radius, tension);
+    const double laplace = tension / radius;
+    INFO("capillary " << drop.capillary / laplace << ", springs " << drop.cut_pressure / laplace << " of sigma/R, dL/ddelta "
+                      << drop.stretch << ", kinetic " << drop.kinetic);
+    CHECK(drop.kinetic < 1e-3 * tension * 2.0 * std::numbers::pi * radius);
+    CHECK_THAT(2.0 * radius * drop.cut_pressure, WithinAbs(tension * drop.stretch, 0.02 * tension * drop.stretch));
+    CHECK_THAT((drop.capillary + drop.cut_pressure) / laplace, WithinAbs(1.0, 0.15));
+}

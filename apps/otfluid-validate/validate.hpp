@@ -127,5 +127,6 @@ void case_dam_break(const CaseOptions& options);
 void case_stability(const CaseOptions& options);
 void case_air_remedy(const CaseOptions& options);
 void case_ghost_air(const CaseOptions& options);
+void case_surface_tension(const CaseOptions& options);
 
 }  // namespace otfluid_validate

@@ -1,4 +1,4 @@
-// Surface tension (docs/math.md, "Surface tension", (C1)-(C8)): the free-surface arcs of each cell, the
+// Surface tension (docs/math.md, "Surface tension", (C1)-(C10)): the free-surface arcs of each cell, the
 // energy E = Σ σ_i L_i^arc with its partial derivatives in closed form, and the force through the transport.
 #include "otfluid/surface_tension.hpp"
 
@@ -89,21 +89,21 @@ Neighbours neighbours_of(const PowerDiagram& diagram) {
     return n;
 }
 
-std::vector<SurfaceArc> arcs_of(std::span<const Vec2> sites, std::span<const double> weights, const Box& box,
-                                std::size_t i, std::span<const int> neighbours) {
-    std::vector<SurfaceArc> arcs;
-    if (!(weights[i] > 0.0)) return arcs;
+// Cell i's arcs into `arcs` (`scratch`: working memory, so that a loop over the cells allocates once).
+void arcs_of(std::span<const Vec2> sites, std::span<const double> weights, const Box& box, std::size_t i,
+             std::span<const int> neighbours, std::vector<SurfaceArc>& arcs, std::vector<SurfaceArc>& scratch) {
+    arcs.clear();
+    if (!(weights[i] > 0.0)) return;
     const double r = std::sqrt(weights[i]);
     const Vec2 y = sites[i];
     arcs.push_back({0.0, two_pi, {}, {}, true});
-    std::vector<SurfaceArc> scratch;
     // The power cell's half-plane against j on the circle (C2): u·d̂ ≤ (|d|² + w_i − w_j) / (2 r |d|).
     for (const int j : neighbours) {
         const Vec2 d = sites[static_cast<std::size_t>(j)] - y;
         const double distance = norm(d);
         if (!(distance > 0.0)) continue;
         const double c = (distance * distance + weights[i] - weights[static_cast<std::size_t>(j)]) / (2.0 * r * distance);
-        if (!clip_to_half_plane(arcs, d / distance, c, {j, {}}, scratch)) return arcs;
+        if (!clip_to_half_plane(arcs, d / distance, c, {j, {}}, scratch)) return;
     }
     // The box's walls: n·(y + r u) ≤ n·wall.
     const std::array<std::pair<Vec2, double>, 4> walls{{{{-1.0, 0.0}, y.x - box.min.x},
@@ -111,8 +111,12 @@ std::vector<SurfaceArc> arcs_of(std::span<const Vec2> sites, std::span<const dou
                                                         {{0.0, -1.0}, y.y - box.min.y},
                                                         {{0.0, 1.0}, box.max.y - y.y}}};
     for (const auto& [normal, distance] : walls)
-        if (!clip_to_half_plane(arcs, normal, distance / r, {box_edge, normal}, scratch)) return arcs;
-    return arcs;
+        if (!clip_to_half_plane(arcs, normal, distance / r, {box_edge, normal}, scratch)) return;
+}
+
+std::span<const int> neighbours_of_cell(const Neighbours& n, std::size_t i) {
+    return std::span<const int>(n.list).subspan(static_cast<std::size_t>(n.first[i]),
+                                                static_cast<std::size_t>(n.first[i + 1] - n.first[i]));
 }
 
 }  // namespace
@@ -123,10 +127,9 @@ std::vector<SurfaceArc> free_surface_arcs(const PowerDiagram& diagram, std::span
         throw Error("free-surface arcs: cell " + std::to_string(i) + " of a diagram of " +
                     std::to_string(diagram.cells.size()) + " cells, " + std::to_string(sites.size()) + " sites and " +
                     std::to_string(weights.size()) + " weights");
-    const Neighbours n = neighbours_of(diagram);
-    return arcs_of(sites, weights, box, i,
-                   std::span<const int>(n.list).subspan(static_cast<std::size_t>(n.first[i]),
-                                                        static_cast<std::size_t>(n.first[i + 1] - n.first[i])));
+    std::vector<SurfaceArc> arcs, scratch;
+    arcs_of(sites, weights, box, i, neighbours_of_cell(neighbours_of(diagram), i), arcs, scratch);
+    return arcs;
 }
 
 SurfaceEnergy surface_energy(const PowerDiagram& diagram, std::span<const Vec2> sites, std::span<const double> weights,
@@ -142,13 +145,11 @@ SurfaceEnergy surface_energy(const PowerDiagram& diagram, std::span<const Vec2> 
     const Neighbours n = neighbours_of(diagram);
     // d_radius[i] collects ∂E/∂r_i; ∂E/∂w_i = ∂E/∂r_i / (2 r_i) at the end (C4).
     std::vector<double> d_radius(count, 0.0);
+    std::vector<SurfaceArc> arcs, scratch;
     for (std::size_t i = 0; i < count; ++i) {
         const double sigma = tension[i];
         if (!(sigma > 0.0) || !(diagram.cells[i].arc_length > 0.0)) continue;
-        const std::vector<SurfaceArc> arcs =
-            arcs_of(sites, weights, box, i,
-                    std::span<const int>(n.list).subspan(static_cast<std::size_t>(n.first[i]),
-                                                         static_cast<std::size_t>(n.first[i + 1] - n.first[i])));
+        arcs_of(sites, weights, box, i, neighbours_of_cell(n, i), arcs, scratch);
         const double r = std::sqrt(weights[i]);
         for (const SurfaceArc& arc : arcs) {
             // L = r θ: the radius at fixed ends (C3) ...

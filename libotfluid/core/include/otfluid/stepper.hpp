@@ -192,7 +192,7 @@ void add_gravity(const StepperDef& def, std::span<Vec2> accelerations);
 // (S1): the spring (c_i − x_i) / (ε² ρ_i) towards each cell's centroid in `diagram` (the solve at `positions`).
 void add_spring(const StepperDef& def, std::span<const int> fluid, const PowerDiagram& diagram,
                 std::span<const Vec2> positions, std::span<Vec2> accelerations);
-// Surface tension (docs/math.md, (C1)-(C8); otfluid/surface_tension.hpp): the force −dE/dx_i / m_i of
+// Surface tension (docs/math.md, (C1)-(C10); otfluid/surface_tension.hpp): the force −dE/dx_i / m_i of
 // E = Σ σ_i L_i^arc through the transport, at `solve` (the solve at `positions`); nothing without σ > 0.
 // Its J_w factorisation is the one the next predictor reuses.
 bool has_surface_tension(const StepperDef& def);

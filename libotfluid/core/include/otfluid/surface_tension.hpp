@@ -1,4 +1,4 @@
-// Surface tension as an energy of the free boundary (docs/math.md, "Surface tension", (C1)-(C8)):
+// Surface tension as an energy of the free boundary (docs/math.md, "Surface tension", (C1)-(C10)):
 //   E = Σ_i σ_i L_i^arc, L_i^arc the length of cell i's free-surface arcs (the boundary of the union of
 //   the cells, arcs of the circles of radius r_i = sqrt(w_i − w_air), solver gauge w_air = 0),
 // and its force taken through the transport: the weights follow the sites so that the areas stay at their
