@@ -271,6 +271,11 @@ TEST_CASE("fluid.N.surface_tension is read, checked, written and refused without
                       Contains("fluid.0.surface_tension"));
     CHECK_THROWS_WITH(preset_scene("rayleigh-taylor", std::vector<std::string>{"fluid.0.surface_tension=0.1"}),
                       Contains("fluid.0.surface_tension = 0.1") && Contains("needs a free surface"));
+    const std::string with_obstacle = "name = \"block\"\n[[fluid]]\nparticles = 200\nsurface_tension = 0.1\n"
+                                      "region = [{ shape = \"rectangle\", min = [0.0, 0.0], max = [0.3, 0.5] }]\n"
+                                      "[[obstacle]]\nshape = \"rectangle\"\nmin = [0.6, 0.0]\nmax = [0.7, 0.2]\n";
+    CHECK_THROWS_WITH(parse_scene(with_obstacle, "block.toml"),
+                      Contains("block.toml:4: fluid.0.surface_tension = 0.1") && Contains("[[obstacle]]"));
 }
 
 namespace {

@@ -128,7 +128,7 @@ void case_surface_tension(const CaseOptions& options) {
     };
     const std::vector<Run> runs = options.quick ? std::vector<Run>{{250, 0.02, 1.0, 1.0}}
                                                 : std::vector<Run>{{250, 0.02, 1.0, 10.0}, {500, 0.02, 1.0, 3.0},
-                                                                   {1000, 0.02, 1.0, 1.0}};
+                                                                   {1000, 0.02, 1.0, 3.0}};
     Table summary({"particles", "epsilon", "sigma", "dt", "h_over_epsilon", "laplace_ratio", "capillary_ratio",
                    "cut_ratio", "interior_pressure", "pressure_floor", "length_ratio", "rest_kinetic_ratio", "periods", "period",
                    "period_exact", "period_error", "energy_drift", "seconds", "status"});

@@ -13,6 +13,7 @@
 #include "otfluid/error.hpp"
 #include "otfluid/format.hpp"
 #include "otfluid/stepper.hpp"
+#include "cell_clipping.hpp"
 
 namespace otfluid {
 
@@ -139,55 +140,85 @@ SurfaceEnergy surface_energy(const PowerDiagram& diagram, std::span<const Vec2> 
         throw Error("surface energy: a diagram of " + std::to_string(diagram.cells.size()) + " cells, " +
                     std::to_string(count) + " sites, " + std::to_string(weights.size()) + " weights and " +
                     std::to_string(tension.size()) + " tensions");
-    SurfaceEnergy e;
-    e.d_weights.assign(count, 0.0);
-    e.d_sites.assign(count, Vec2{});
+    // Each cell's terms first, in parallel: its own (∂E/∂r_i, ∂E/∂y_i) and those of the neighbours its
+    // arcs end on; then summed in cell order, so that the result does not depend on the threads.
+    struct Term {
+        std::size_t j = 0;
+        double d_radius = 0.0;   // ∂E/∂r_j; ∂E/∂w_j = ∂E/∂r_j / (2 r_j) at the end (C4)
+        Vec2 d_site;
+    };
+    struct CellTerms {
+        double energy = 0.0;
+        Term own;
+        std::size_t first = 0;   // its neighbours' terms: ends[first .. first + ends)
+        std::size_t ends = 0;
+    };
     const Neighbours n = neighbours_of(diagram);
-    // d_radius[i] collects ∂E/∂r_i; ∂E/∂w_i = ∂E/∂r_i / (2 r_i) at the end (C4).
-    std::vector<double> d_radius(count, 0.0);
-    std::vector<SurfaceArc> arcs, scratch;
+    // A convex cell of m sides meets its circle in at most m arcs: at most 2 m ends on neighbours.
+    std::vector<CellTerms> terms(count);
+    std::size_t capacity = 0;
     for (std::size_t i = 0; i < count; ++i) {
-        const double sigma = tension[i];
-        if (!(sigma > 0.0) || !(diagram.cells[i].arc_length > 0.0)) continue;
-        arcs_of(sites, weights, box, i, neighbours_of_cell(n, i), arcs, scratch);
-        const double r = std::sqrt(weights[i]);
-        for (const SurfaceArc& arc : arcs) {
-            // L = r θ: the radius at fixed ends (C3) ...
-            e.energy += sigma * r * arc.angle;
-            d_radius[i] += sigma * arc.angle;
-            if (arc.full) continue;
-            // ... and each end's slide along the circle, r dφ = t·(dp − dy_i) (C5): +1 at the arc's end, −1 at
-            // its start.
-            for (const auto& [angle, end, sign] : {std::tuple{arc.start, arc.from, -1.0},
-                                                   std::tuple{arc.start + arc.angle, arc.to, 1.0}}) {
-                const Vec2 u = unit_at(angle);
-                const Vec2 t = tangent_of(u);
-                const double s = sign * sigma;
-                if (end.neighbour >= 0) {
-                    // p on both circles: u·dp = dr_i + u·dy_i, u_j·dp = dr_j + u_j·dy_j.
-                    const std::size_t j = static_cast<std::size_t>(end.neighbour);
-                    if (!(weights[j] > 0.0)) continue;
-                    const double rj = std::sqrt(weights[j]);
-                    const Vec2 p = sites[i] + r * u;
-                    const Vec2 uj = (p - sites[j]) / rj;
-                    const double det = cross(u, uj);
-                    if (!(std::abs(det) > 1e-12)) continue;   // tangent circles: the end is not a crossing
-                    const double c = dot(u, uj);
-                    d_radius[j] += s / det;
-                    e.d_sites[j] += (s / det) * uj;
-                    d_radius[i] -= s * c / det;
-                    e.d_sites[i] -= s * ((c / det) * u + t);
-                } else {
-                    // p on the circle and the wall: u·dp = dr_i + u·dy_i, n·dp = 0.
-                    const Vec2 normal = end.wall_normal;
-                    const double det = cross(u, normal);
-                    if (!(std::abs(det) > 1e-12)) continue;
-                    const double c = dot(u, normal);
-                    d_radius[i] -= s * c / det;
-                    e.d_sites[i] -= s * ((c / det) * u + t);
+        terms[i].first = capacity;
+        capacity += 2 * (static_cast<std::size_t>(n.first[i + 1] - n.first[i]) + 4);
+    }
+    std::vector<Term> ends(capacity);
+    const int cells = static_cast<int>(count);
+#pragma omp parallel if (cells >= detail::parallel_min_cells)
+    {
+        std::vector<SurfaceArc> arcs, scratch;
+#pragma omp for schedule(dynamic, 64)
+        for (int c = 0; c < cells; ++c) {
+            const std::size_t i = static_cast<std::size_t>(c);
+            const double sigma = tension[i];
+            if (!(sigma > 0.0) || !(diagram.cells[i].arc_length > 0.0)) continue;
+            arcs_of(sites, weights, box, i, neighbours_of_cell(n, i), arcs, scratch);
+            CellTerms& cell = terms[i];
+            cell.own.j = i;
+            const double r = std::sqrt(weights[i]);
+            for (const SurfaceArc& arc : arcs) {
+                // L = r θ: the radius at fixed ends (C3) ...
+                cell.energy += sigma * r * arc.angle;
+                cell.own.d_radius += sigma * arc.angle;
+                if (arc.full) continue;
+                // ... and each end's slide along the circle, r dφ = t·(dp − dy_i) (C5): +1 at the arc's end,
+                // −1 at its start.
+                for (const auto& [angle, end, sign] : {std::tuple{arc.start, arc.from, -1.0},
+                                                       std::tuple{arc.start + arc.angle, arc.to, 1.0}}) {
+                    const Vec2 u = unit_at(angle);
+                    const Vec2 t = tangent_of(u);
+                    const double s = sign * sigma;
+                    // The end moves on circle i and on circle j (u·dp = dr_i + u·dy_i, u_j·dp = dr_j + u_j·dy_j)
+                    // or on a wall (n·dp = 0).
+                    Vec2 other = end.wall_normal;
+                    if (end.neighbour >= 0) {
+                        const std::size_t j = static_cast<std::size_t>(end.neighbour);
+                        if (!(weights[j] > 0.0)) continue;
+                        other = (sites[i] + r * u - sites[j]) / std::sqrt(weights[j]);
+                    }
+                    const double det = cross(u, other);
+                    if (!(std::abs(det) > 1e-12)) continue;   // tangent: the end is not a crossing
+                    const double c = dot(u, other);
+                    if (end.neighbour >= 0)
+                        ends[cell.first + cell.ends++] = {static_cast<std::size_t>(end.neighbour), s / det, (s / det) * other};
+                    cell.own.d_radius -= s * c / det;
+                    cell.own.d_site -= s * ((c / det) * u + t);
                 }
             }
         }
+    }
+    SurfaceEnergy e;
+    e.d_weights.assign(count, 0.0);
+    e.d_sites.assign(count, Vec2{});
+    std::vector<double> d_radius(count, 0.0);
+    for (const CellTerms& cell : terms) {
+        e.energy += cell.energy;
+        for (std::size_t k = cell.first; k < cell.first + cell.ends; ++k) {
+            const Term& term = ends[k];
+            d_radius[term.j] += term.d_radius;
+            e.d_sites[term.j] += term.d_site;
+        }
+        d_radius[cell.own.j] += cell.own.d_radius;
+        e.d_sites[cell.own.j] += cell.own.d_site;
     }
     for (std::size_t i = 0; i < count; ++i)
         if (d_radius[i] != 0.0) e.d_weights[i] = d_radius[i] / (2.0 * std::sqrt(weights[i]));

@@ -200,8 +200,8 @@ public:
 
     // Solves J_w μ = rhs with the area Jacobian of (N1)-(N2) at `at`, a solve of this problem at `sites`,
     // pinned and projected as Newton's system (N3)-(N5), and keeps the factorisation: predict_weights from
-    // the same solve reuses it instead of factorising again (docs/math.md, (C6)); any other solve or
-    // prediction frees it. Empty when J could not be factorised or the solve failed; the time goes to
+    // the same solve reuses it instead of factorising again (docs/math.md, (C6)), and frees it (the solves
+    // in between keep their own factorisations and leave it alone). Empty when J could not be factorised or the solve failed; the time goes to
     // *profile's jacobian, factorisation and linear-solve phases when given. Throws otfluid::Error when
     // the sizes differ.
     std::vector<double> solve_area_jacobian(const OtResult& at, std::span<const Vec2> sites,
