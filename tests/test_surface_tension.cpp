@@ -370,3 +370,20 @@ TEST_CASE("a small drop at rest holds Laplace's pressure sigma over R, capillary
     CHECK_THAT(2.0 * radius * drop.cut_pressure, WithinAbs(tension * drop.stretch, 0.02 * tension * drop.stretch));
     CHECK_THAT((drop.capillary + drop.cut_pressure) / laplace, WithinAbs(1.0, 0.15));
 }
+
+TEST_CASE("the surface energy's terms are bitwise the same with 1 and 2 threads", "[surface]") {
+    // Above the cell count from which the arcs' loop runs in parallel (4096).
+    Problem p = random_problem(5000, 13);
+    const OtResult solved = solved_for(p);
+    const std::vector<double> tension(p.sites.size(), 1.0);
+    const int saved = thread_count();
+    set_thread_count(1);
+    const SurfaceEnergy one = surface_energy(solved.diagram, p.sites, solved.weights, p.def.box, tension);
+    set_thread_count(2);
+    const SurfaceEnergy two = surface_energy(solved.diagram, p.sites, solved.weights, p.def.box, tension);
+    set_thread_count(saved);
+    CHECK(one.energy > 0.0);
+    CHECK(one.energy == two.energy);
+    CHECK(one.d_weights == two.d_weights);
+    CHECK(one.d_sites == two.d_sites);
+}
