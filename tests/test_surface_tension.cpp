@@ -262,6 +262,10 @@ TEST_CASE("fluid.N.surface_tension is read, checked, written and refused without
     CHECK(scene.fluids[1].surface_tension == 0.25);
     CHECK(to_toml(scene).find("surface_tension = 0.25") != std::string::npos);
     CHECK(parse_scene(to_toml(scene), "round-trip.toml") == scene);
+    // two-drops' dt = 0.0025 is far beyond the capillary bound of (C9) at σ = 0.25: a warning says so.
+    CHECK_THAT(make_simulation(scene).setup.warning,
+               Contains("fluid.1.surface_tension = 0.25: simulation.dt = 0.0025 is beyond") && Contains("(C9)"));
+    CHECK(make_simulation(preset_scene("two-drops")).setup.warning.find("surface_tension") == std::string::npos);
     const StepperDef stepper = make_stepper_def(scene);
     CHECK(stepper.surface_tensions == std::vector<double>{0.0, 0.25});
     CHECK(make_stepper_def(preset_scene("two-drops")).surface_tensions.empty());

@@ -739,6 +739,21 @@ Simulation make_simulation(const SceneDef& scene) {
                                     state.positions);
     }
     set_velocities(scene, file_velocities, state);
+    // Surface tension is explicit (docs/math.md, (C9)): a step beyond the cell-size capillary wave's
+    // 1/ω = sqrt(ρh³/(π³σ)) is past half of Verlet's bound.
+    for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
+        const FluidDef& fluid = scene.fluids[f];
+        if (!(fluid.surface_tension > 0.0)) continue;
+        const double h = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
+        const double inverse_omega =
+            std::sqrt(fluid.density * h * h * h / (std::numbers::pi * std::numbers::pi * std::numbers::pi * fluid.surface_tension));
+        if (scene.simulation.dt > inverse_omega)
+            add_warning(simulation.setup, detail::fluid_key(f) + ".surface_tension = " + detail::format_number(fluid.surface_tension) +
+                                              ": simulation.dt = " + detail::format_number(scene.simulation.dt) +
+                                              " is beyond the cell-size capillary wave's sqrt(ρh³/(π³σ)) = " +
+                                              rounded_text(inverse_omega, 3) + " (docs/math.md, (C9)); the run may blow up. "
+                                              "The validation runs at dt = " + rounded_text(0.25 * inverse_omega, 3));
+    }
     return simulation;
 }
 
