@@ -28,7 +28,7 @@ HydrostaticDef tank_def(LatticeKind lattice, long particles) {
 
 TEST_CASE("initial states in the core: errors carry the layer and the shape, the scene maps them to keys", "[initial_state]") {
     // A lattice count that fills no shape: the second shape of layer 3.
-    const std::vector<Shape> region{Shape{Shape::Kind::disk, {0.3, 0.5}, 0.1, {}}, Shape{Shape::Kind::disk, {0.7, 0.5}, 0.1, {}}};
+    const std::vector<Shape> region{Shape{Shape::Kind::disk, {0.3, 0.5}, 0.1, {}, {}}, Shape{Shape::Kind::disk, {0.7, 0.5}, 0.1, {}, {}}};
     try {
         check_lattice(region, 12, LatticeKind::square, 3);
         FAIL("no error");

@@ -166,7 +166,7 @@ TEST_CASE("to_toml: shortest numbers, and parse_scene reads every preset back eq
     awkward.solver.lbfgs_memory = 7;
     awkward.output.gif = false;
     awkward.output.cell_edges = CellEdges::never;
-    awkward.fluids[1].region[0] = Shape{Shape::Kind::rectangle, {}, 0.0, Box{{0.5, 0.1}, {0.9, 0.3}}};
+    awkward.fluids[1].region[0] = Shape{Shape::Kind::rectangle, {}, 0.0, Box{{0.5, 0.1}, {0.9, 0.3}}, {}};
     const std::string text = to_toml(awkward);
     CHECK_THAT(text, Contains("dt = 0.004\n"));
     CHECK_THAT(text, Contains("epsilon = 1e-06\n"));

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
         {"ghost-air", case_ghost_air},
         {"archimedes", case_archimedes},
         {"sloshing", case_sloshing},
+        {"surface-tension", case_surface_tension},
     };
     CLI::App app{"otfluid-validate: the reference cases of docs/validation.md, as CSV tables", "otfluid-validate"};
     std::vector<std::string> names;

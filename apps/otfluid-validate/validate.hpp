@@ -132,5 +132,6 @@ void case_air_remedy(const CaseOptions& options);
 void case_ghost_air(const CaseOptions& options);
 void case_archimedes(const CaseOptions& options);
 void case_sloshing(const CaseOptions& options);
+void case_surface_tension(const CaseOptions& options);
 
 }  // namespace otfluid_validate

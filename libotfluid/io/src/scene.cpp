@@ -186,6 +186,14 @@ private:
                  "only layout = \"file\" reads a file (this fluid's layout is " + toml_value(fluid.layout) + ")");
         if (fluid.layout == Layout::file && fluid.file.empty())
             fail(dotted(key, "file"), toml_value(fluid.file), "layout = \"file\" needs the file to read the particles from");
+        // Surface tension is an energy of the free surface (docs/math.md, (C1)): a fluid that fills the box has none.
+        if (fluid.surface_tension > 0.0 && !scene_.free_surface())
+            fail(dotted(key, "surface_tension"), format_number(fluid.surface_tension),
+                 "surface tension needs a free surface, but the fluids fill the box; leave air (a fluid volume below "
+                 "the box's) or set it to 0");
+        if (fluid.surface_tension > 0.0 && !scene_.obstacles.empty())
+            fail(dotted(key, "surface_tension"), format_number(fluid.surface_tension),
+                 "surface tension cannot be combined with [[obstacle]] yet; remove the obstacles or set it to 0");
         if (fluid.layout == Layout::hydrostatic || fluid.layout == Layout::file) return;
         const std::vector<int> counts = particles_per_shape(fluid.region, fluid.particles);
         for (std::size_t s = 0; s < counts.size(); ++s)
@@ -667,6 +675,12 @@ StepperDef stepper_def_of(const SceneDef& scene) {
     // A gravity that changes in time: g(0) is the stepper's gravity, the change its body force.
     if (detail::depends_on_time(scene.simulation.gravity_expressions))
         stepper.body_force = detail::gravity_change(scene.simulation.gravity_expressions, scene.simulation.gravity);
+    // Surface tension (C1): set only when some fluid has it, so that a scene without it pays nothing.
+    for (const FluidDef& fluid : scene.fluids)
+        if (fluid.surface_tension > 0.0) {
+            for (const FluidDef& each : scene.fluids) stepper.surface_tensions.push_back(each.surface_tension);
+            break;
+        }
     return stepper;
 }
 
@@ -789,6 +803,21 @@ Simulation make_simulation(const SceneDef& scene) {
                                     state.positions);
     }
     set_velocities(scene, file_velocities, state);
+    // Surface tension is explicit (docs/math.md, (C9)): a step beyond the cell-size capillary wave's
+    // 1/ω = sqrt(ρh³/(π³σ)) is past half of Verlet's bound.
+    for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
+        const FluidDef& fluid = scene.fluids[f];
+        if (!(fluid.surface_tension > 0.0)) continue;
+        const double h = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
+        const double inverse_omega =
+            std::sqrt(fluid.density * h * h * h / (std::numbers::pi * std::numbers::pi * std::numbers::pi * fluid.surface_tension));
+        if (scene.simulation.dt > inverse_omega)
+            add_warning(simulation.setup, detail::fluid_key(f) + ".surface_tension = " + detail::format_number(fluid.surface_tension) +
+                                              ": simulation.dt = " + detail::format_number(scene.simulation.dt) +
+                                              " is beyond the cell-size capillary wave's sqrt(ρh³/(π³σ)) = " +
+                                              rounded_text(inverse_omega, 3) + " (docs/math.md, (C9)); the run may blow up. "
+                                              "The validation runs at dt = " + rounded_text(0.25 * inverse_omega, 3));
+    }
     return simulation;
 }
 
