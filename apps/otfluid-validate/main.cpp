@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
         {"elliptical-drop", case_elliptical_drop}, {"dam-break", case_dam_break},
         {"stability", case_stability},       {"air-remedy", case_air_remedy},
         {"ghost-air", case_ghost_air},
+        {"pressurised-drop", case_pressurised_drop}, {"rotating-disk", case_rotating_disk},
     };
     CLI::App app{"otfluid-validate: the reference cases of docs/validation.md, as CSV tables", "otfluid-validate"};
     std::vector<std::string> names;

@@ -127,5 +127,14 @@ void case_dam_break(const CaseOptions& options);
 void case_stability(const CaseOptions& options);
 void case_air_remedy(const CaseOptions& options);
 void case_ghost_air(const CaseOptions& options);
+// A lattice scene's particle count: `target` when its lattice fills the region, else the count the
+// scene's error suggests ("try N").
+long nearest_lattice_count(const std::function<std::string(long)>& scene_text, const std::string& name, long target);
+// A disk of radius 0.3 at the origin in [−0.9, 0.9]², ρ = 1, no gravity, on a lattice, with this velocity
+// (a TOML pair) and initial.pressure: the pressurised-start cases' scene.
+std::string disk_flow_text(const std::string& name, const std::string& velocity, long particles,
+                           const std::string& pressure);
+void case_pressurised_drop(const CaseOptions& options);
+void case_rotating_disk(const CaseOptions& options);
 
 }  // namespace otfluid_validate

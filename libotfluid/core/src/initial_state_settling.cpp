@@ -140,17 +140,31 @@ StackSettling settle_to_rest(std::vector<Vec2>& positions, std::vector<double>& 
                              std::span<const double> target_areas, std::span<const double> sags, const OtDef& ot_def,
                              int max_iterations) {
     // The fixed point of x ← G(x) = c(x) − s ŷ (eq. (H9)) is the rest state: every particle its sag below
-    // its cell's centroid. Accelerated by Anderson mixing; restarted from the best iterate when a step makes
-    // things worse or its solve fails. Centroids are as accurate as the areas, hence the tight solves.
+    // its cell's centroid: the offsets d_i = s_i ŷ of settle_to_offsets, the same whatever the diagram.
+    OtDef def = ot_def;
+    def.keep_boundaries = false;
+    const auto sag_offsets = [&](const OtResult&, std::span<const Vec2>, std::span<Vec2> offsets) {
+        for (std::size_t i = 0; i < offsets.size(); ++i) offsets[i] = Vec2{0.0, sags[i]};
+        return true;
+    };
+    return detail::settle_to_offsets(positions, weights, target_areas, def, max_iterations, sag_offsets);
+}
+
+namespace detail {
+
+StackSettling settle_to_offsets(std::vector<Vec2>& positions, std::vector<double>& weights,
+                                std::span<const double> target_areas, const OtDef& ot_def, int max_iterations,
+                                const SiteOffsets& offsets_of, double target_residual) {
+    // The fixed point of x ← G(x) = c(x) − d(x): every particle its offset below its cell's centroid (eq.
+    // (H9), (I6)). Accelerated by Anderson mixing; restarted from the best iterate when a step makes things
+    // worse or its solve fails. Centroids are as accurate as the areas, hence the tight solves.
     StackSettling settling;
     // Newton whatever the run's method: L-BFGS stops near 1e-8 (docs/math.md (T4)), short of these solves.
     OtDef def = ot_def;
-    def.keep_boundaries = false;
     def.solver.method = OtMethod::newton;
     def.solver.tolerance = std::min(def.solver.tolerance, 1e-11);
     OtSolver solver;
     constexpr int stall_iterations = 60;
-    constexpr double target_residual = 1e-9;
     int last_progress = 0;
     const std::size_t n = positions.size();
     double mean_area = 0.0;
@@ -161,13 +175,15 @@ StackSettling settle_to_rest(std::vector<Vec2>& positions, std::vector<double>& 
     std::vector<double> best_weights = weights;
     double best = std::numeric_limits<double>::infinity();
     std::vector<double> g(2 * n), f(2 * n);
+    std::vector<Vec2> offsets(n);
     for (;; ++settling.iterations) {
         const OtResult ot = solver.solve(positions, target_areas, def, weights);
         double residual = std::numeric_limits<double>::infinity();
-        if (ot.converged()) {
+        const bool solved = ot.converged() && offsets_of(ot, positions, offsets);
+        if (solved) {
             residual = 0.0;
             for (std::size_t i = 0; i < n; ++i) {
-                const Vec2 target = ot.diagram.cells[i].centroid - Vec2{0.0, sags[i]};
+                const Vec2 target = ot.diagram.cells[i].centroid - offsets[i];
                 g[2 * i] = target.x;
                 g[2 * i + 1] = target.y;
                 f[2 * i] = target.x - positions[i].x;
@@ -175,7 +191,8 @@ StackSettling settle_to_rest(std::vector<Vec2>& positions, std::vector<double>& 
                 residual = std::max(residual, norm(target - positions[i]) / h);
             }
         } else if (settling.iterations == 0) {
-            settling.warning = "the OT solve " + std::string(to_string(ot.status)) + ": " + ot.reason;
+            settling.warning = ot.converged() ? "the offsets of the first iterate could not be computed"
+                                              : "the OT solve " + std::string(to_string(ot.status)) + ": " + ot.reason;
             return settling;
         }
         if (residual < best) {
@@ -205,6 +222,8 @@ StackSettling settle_to_rest(std::vector<Vec2>& positions, std::vector<double>& 
     settling.residual = best;
     return settling;
 }
+
+}  // namespace detail
 
 StackSettling settle_hydrostatic_stack(HydrostaticStack& stack, const SolverDef& solver) {
     if (stack.lattice == LatticeKind::square) {

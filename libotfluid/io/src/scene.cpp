@@ -96,6 +96,7 @@ public:
         check_fluids();
         check_fluids_clear_of_obstacles();
         check_probes();
+        check_initial_pressure();
     }
 
 private:
@@ -256,6 +257,21 @@ private:
             if (scene_.fluids[f].layout == Layout::hydrostatic)
                 fail(dotted(fluid_key(f), "layout"), toml_value(scene_.fluids[f].layout),
                      "the hydrostatic layout cannot be combined with [[obstacle]]; use \"relaxed\" or \"lattice\"");
+    }
+
+    // The pressurised start (docs/scenes.md, "Pressurised start") needs each fluid's velocity gradient, which
+    // only an expression gives, and cells without obstacles (its Poisson problem has no obstacle faces).
+    void check_initial_pressure() const {
+        if (scene_.initial.pressure == InitialPressure::none) return;
+        const std::string value = toml_value(scene_.initial.pressure);
+        if (!scene_.obstacles.empty())
+            fail("initial.pressure", value, "the pressurised start cannot be combined with [[obstacle]]; use \"none\"");
+        for (std::size_t f = 0; f < scene_.fluids.size(); ++f)
+            if (scene_.fluids[f].layout == Layout::file && scene_.fluids[f].velocity == VelocityDef{})
+                fail("initial.pressure", value,
+                     "the pressurised start needs each fluid's velocity as an expression of x and y, and " +
+                         fluid_key(f) + " takes its velocities from its file: give " + fluid_key(f) +
+                         ".velocity, or use \"none\"");
     }
 
     // Fluids start outside the obstacles; disk obstacles need a fluid that fills the domain.
@@ -563,6 +579,79 @@ void settle_relaxed_fluids(const SceneDef& scene, Simulation& simulation, std::s
     }
 }
 
+// The pressurised start (docs/math.md (I6), docs/scenes.md "Pressurised start"): each fluid's velocity
+// gradient at its particles by central differences of its expression (step 10⁻⁶ of the box: the round-off
+// of a difference is 10⁻¹⁰ of |u|/L, its truncation 10⁻¹² L² |∇³u|), refused when the field is not
+// divergence-free; then the sites moved so that the springs hold the pressure the flow needs.
+void pressurise_start(const SceneDef& scene, Simulation& simulation) {
+    State& state = simulation.state;
+    const std::size_t n = state.positions.size();
+    const double step = 1e-6 * std::max(scene.box.width(), scene.box.height());
+    std::vector<VelocityGradient> gradients(n);
+    std::vector<double> densities(n);
+    std::size_t first = 0;
+    for (std::size_t f = 0; f < scene.fluids.size(); ++f) {
+        const FluidDef& fluid = scene.fluids[f];
+        const std::size_t count = static_cast<std::size_t>(fluid.particles);
+        std::fill_n(densities.begin() + static_cast<std::ptrdiff_t>(first), count, fluid.density);
+        if (fluid.velocity == VelocityDef{}) {
+            first += count;
+            continue;
+        }
+        const std::string key = "fluid." + std::to_string(f) + ".velocity";
+        const std::string where = "scene " + scene.name + ": " + key + " = " + detail::toml_value(fluid.velocity);
+        const std::span<const Vec2> at(state.positions.data() + first, count);
+        std::vector<Vec2> shifted(count);
+        const auto values_at = [&](Vec2 shift) {
+            for (std::size_t k = 0; k < count; ++k) shifted[k] = at[k] + shift;
+            return detail::evaluate_velocity(fluid.velocity, shifted, where);
+        };
+        const std::vector<Vec2> centre = values_at({}), east = values_at({step, 0.0}), west = values_at({-step, 0.0}),
+                                north = values_at({0.0, step}), south = values_at({0.0, -step});
+        double largest = 0.0;
+        for (std::size_t k = 0; k < count; ++k) {
+            VelocityGradient& d = gradients[first + k];
+            d.xx = (east[k].x - west[k].x) / (2.0 * step);
+            d.yx = (east[k].y - west[k].y) / (2.0 * step);
+            d.xy = (north[k].x - south[k].x) / (2.0 * step);
+            d.yy = (north[k].y - south[k].y) / (2.0 * step);
+            largest = std::max({largest, std::abs(d.xx), std::abs(d.xy), std::abs(d.yx), std::abs(d.yy),
+                                norm(centre[k]) / std::max(scene.box.width(), scene.box.height())});
+        }
+        for (std::size_t k = 0; k < count; ++k)
+            if (const double divergence = gradients[first + k].divergence(); !(std::abs(divergence) <= 1e-6 * largest))
+                throw Error(where + ": initial.pressure = \"flow\" needs a divergence-free velocity (the pressure "
+                            "of a flow that changes volume is not defined), but ∇·u = " + number_text(divergence) +
+                            " at the particle at " + detail::vec_text(at[k]) + " (|∇u| up to " + number_text(largest) +
+                            "); use initial.pressure = \"none\"");
+        first += count;
+    }
+    PressurisedStartDef def;
+    def.ot.box = simulation.stepper.box;
+    def.ot.free_surface = simulation.stepper.free_surface;
+    def.ot.solver = simulation.stepper.solver;
+    def.epsilon = scene.simulation.epsilon;
+    def.gravity = scene.simulation.gravity;
+    std::vector<double> weights = state.weights;
+    std::vector<Vec2> positions = state.positions;
+    const PressurisedStart start =
+        pressurised_start(positions, weights, simulation.stepper.target_areas, densities, gradients, def);
+    simulation.setup.settle_iterations += start.settling.iterations;
+    constexpr double warning_residual = 1e-3;
+    if (!start.settling.warning.empty()) {
+        add_warning(simulation.setup, "the pressurised start failed: " + start.settling.warning +
+                                          "; the fluid starts as laid out");
+        return;
+    }
+    if (!(start.settling.residual <= warning_residual))
+        add_warning(simulation.setup, "the pressurised start stopped after " +
+                                          count_text(start.settling.iterations, "iteration") + ", " +
+                                          number_text(start.settling.residual) +
+                                          " of a cell from its springs holding the flow's pressure");
+    state.positions = std::move(positions);
+    state.weights = std::move(weights);
+}
+
 // Each fluid's `velocity` at its particles' final positions; a file's vx, vy where its fluid keeps the
 // default velocity.
 void set_velocities(const SceneDef& scene, std::span<const std::vector<Vec2>> file_velocities, State& state) {
@@ -723,6 +812,11 @@ Simulation make_simulation(const SceneDef& scene) {
         else
             apply_sine_perturbation(scene.box, initial.perturbation_amplitude, initial.perturbation_wavenumber,
                                     state.positions);
+    }
+    if (initial.pressure == InitialPressure::flow) {
+        start = Clock::now();
+        pressurise_start(scene, simulation);
+        simulation.setup.settle_ms += milliseconds_since(start);
     }
     set_velocities(scene, file_velocities, state);
     return simulation;

@@ -216,6 +216,7 @@ void visit_fields(Def& d, Visitor&& v) {
     v("perturbation_amplitude", d.perturbation_amplitude, Finite{});
     v("perturbation_wavenumber", d.perturbation_wavenumber, AtLeast{0});
     v("perturbation_shape", d.perturbation_shape, NoLimit{});
+    v("pressure", d.pressure, NoLimit{});
 }
 
 template <class Def, class Visitor>

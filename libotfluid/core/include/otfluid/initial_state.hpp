@@ -1,8 +1,9 @@
 // Initial states from plain inputs (shapes, counts, densities, g, ε, box, seed): where a simulation's
 // particles start. The relaxed layout (random points spread by Lloyd iterations), lattices filling
 // shapes, the hydrostatic stack of layers at their discrete rest (docs/math.md (H1)-(H9)), the settling
-// of sites towards rest (H9), and the perturbations. Errors are InitialStateError, which names the layer
-// (an index into the caller's list) and the shape it is about, so that a scene reader can name its keys.
+// of sites towards rest (H9), the pressurised start of a flow (I1)-(I6), and the perturbations. Errors are
+// InitialStateError, which names the layer (an index into the caller's list) and the shape it is about, so
+// that a scene reader can name its keys.
 #pragma once
 
 #include <array>
@@ -168,6 +169,49 @@ StackSettling settle_to_rest(std::vector<Vec2>& positions, std::vector<double>& 
 // sites moved to that equilibrium by settle_to_rest, to 1e-9 of a cell or until it stalls (cells cut by a
 // free surface, an unstable interface), with a warning when it stopped more than 1e-3 of a cell from rest.
 StackSettling settle_hydrostatic_stack(HydrostaticStack& stack, const SolverDef& solver);
+
+// ---- the pressurised start ---------------------------------------------------------------------------
+
+// A flow's velocity gradient at a particle, ∂u_a/∂x_b: xy = ∂u_x/∂y, yx = ∂u_y/∂x.
+struct VelocityGradient {
+    double xx = 0.0, xy = 0.0, yx = 0.0, yy = 0.0;
+    double divergence() const { return xx + yy; }
+    double trace_of_square() const { return xx * xx + 2.0 * xy * yx + yy * yy; }   // tr((∇u)²), eq. (I1)
+};
+
+// The pressure a flow needs at t = 0 on a diagram, and the acceleration it gives (docs/math.md (I2)-(I5)):
+// −∇·(∇p/ρ) = tr((∇u)²) − ∇·g by finite volumes on the cells, p = 0 on the free surface's arcs, no flux of
+// the acceleration through the box's walls; a_i = g − ∇p/ρ averaged over cell i (Green–Gauss, (I5)).
+struct FlowPressure {
+    std::vector<double> pressure;      // p_i at the sites
+    std::vector<Vec2> accelerations;   // a_i = Du/Dt at t = 0
+};
+// `diagram` is the OT diagram at `sites` with its boundaries (air weight 0 with a free surface), `weights`
+// its weights; densities and gradients are per particle. Throws otfluid::Error when the diagram has no
+// boundaries or obstacles, or the linear system cannot be solved.
+FlowPressure flow_pressure(const PowerDiagram& diagram, std::span<const Vec2> sites, std::span<const double> weights,
+                           bool free_surface, std::span<const double> densities,
+                           std::span<const VelocityGradient> gradients, Vec2 gravity);
+
+// The sites moved so that the springs already hold that pressure (docs/math.md (I6)): the fixed point
+// x = c(x) − ε² ρ (a − g) by settle_to_rest's iteration, a from flow_pressure on the diagram each of two
+// passes starts from, held fixed within the pass. With u = 0 it is settle_to_rest's hydrostatic rest
+// (d_i = s_i ŷ) up to the discretisation of a ≈ 0 (exact for a closed box).
+struct PressurisedStartDef {
+    OtDef ot;                  // box, free surface, solver (no obstacles)
+    double epsilon = 0.01;
+    Vec2 gravity{0.0, -9.81};
+    int max_iterations = 200;
+};
+struct PressurisedStart {
+    StackSettling settling;            // iterations (both passes), residual max |c − x − d| / h, warning
+    FlowPressure flow;                 // at the final sites
+};
+// From `positions` and the warm start `weights` (empty for none), both replaced by the final iterate;
+// densities and gradients per particle (the gradients at the given positions).
+PressurisedStart pressurised_start(std::vector<Vec2>& positions, std::vector<double>& weights,
+                                   std::span<const double> target_areas, std::span<const double> densities,
+                                   std::span<const VelocityGradient> gradients, const PressurisedStartDef& def);
 
 // ---- perturbations -----------------------------------------------------------------------------------
 

@@ -120,12 +120,23 @@ inline constexpr std::array<EnumName<PerturbationShape>, 2> perturbation_shape_n
 constexpr std::span<const EnumName<PerturbationShape>> names_of(PerturbationShape) { return perturbation_shape_names; }
 constexpr std::string_view kind_of(PerturbationShape) { return "perturbation shape"; }
 
+// What pressure [initial] starts the fluid with (docs/scenes.md, "Pressurised start").
+enum class InitialPressure {
+    none,  // the springs as the layout leaves them: the pressure a flow needs builds up in the first steps
+    flow,  // the sites placed so that the springs hold the pressure of the velocity and gravity (docs/math.md (I6))
+};
+inline constexpr std::array<EnumName<InitialPressure>, 2> initial_pressure_names{
+    {{InitialPressure::none, "none"}, {InitialPressure::flow, "flow"}}};
+constexpr std::span<const EnumName<InitialPressure>> names_of(InitialPressure) { return initial_pressure_names; }
+constexpr std::string_view kind_of(InitialPressure) { return "initial pressure"; }
+
 // [initial]
 struct InitialDef {
     int relax_iterations = 10;          // relaxed layout: centroid iterations, then as many settling solves
     double perturbation_amplitude = 0;  // a: 0 for none
     int perturbation_wavenumber = 1;    // k
     PerturbationShape perturbation_shape = PerturbationShape::sine;
+    InitialPressure pressure = InitialPressure::none;
 
     friend bool operator==(const InitialDef&, const InitialDef&) = default;
 };
