@@ -285,7 +285,7 @@ public:
         report.time = static_cast<double>(report.step) * def_.dt;
         if (!solve_.converged()) return failed(report, StepStatus::solve_failed, solve_failure(solve_, state_.step));
         Motion m{state_.positions, state_.velocities, state_.weights, state_.previous_weights,
-                 accelerations(solve_, state_.positions, state_.time), {}, {}, state_.time};
+                 opening_accelerations(), {}, {}, state_.time};
         const OtResult* at = &solve_;   // the solve at m.positions
         OtResult held;
         const int fixed = def_.adaptive ? 0 : fixed_substeps(def_, m.velocities, m.accelerations);
@@ -320,6 +320,7 @@ public:
         state_.step = report.step;
         state_.time = report.time;
         solve_ = std::move(held);
+        closing_accelerations_ = std::move(m.accelerations);
         return report;
     }
 
@@ -352,6 +353,15 @@ private:
         return a;
     }
 
+    // The accelerations a step opens with, at state().positions and time: those the last step closed with
+    // (the same function of the same solve, positions and time, so the same bits), unless a body force is
+    // set, which its owner may have changed since (design.md): then evaluated again. Surface tension's
+    // extra solve is then made once per step, not twice.
+    std::vector<Vec2> opening_accelerations() {
+        if (!closing_accelerations_.empty() && !def_.body_force) return closing_accelerations_;
+        return accelerations(solve_, state_.positions, state_.time);
+    }
+
     // One sub-step of τ from m into m.trial_*: the integrator's kicks and drift, the walls, the predictor and
     // the solve at the new positions. `stop_at_hidden_start`: an adaptive sub-step's solve gives up at once
     // when its start hides cells (S8), so that the step can be halved.
@@ -377,6 +387,7 @@ private:
     OtSolver solver_;
     OtResult solve_;
     StepReport initial_report_;
+    std::vector<Vec2> closing_accelerations_;   // of the last step's last sub-step; empty before the first
 };
 
 }  // namespace otfluid
