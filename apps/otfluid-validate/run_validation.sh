@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The validation suite in one command: builds otfluid-validate (Release, in ./build), runs every reference
-# case into apps/otfluid-validate/results (about 40 minutes on a 2-core machine; --quick: the smallest
+# case into apps/otfluid-validate/results (about 90 minutes on a 2-core machine; --quick: the smallest
 # sizes, seconds), then draws the charts into docs/img and rewrites the generated part of
 # docs/validation.md.
 #   bash apps/otfluid-validate/run_validation.sh [--quick] [case ...]
