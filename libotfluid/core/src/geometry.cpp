@@ -254,16 +254,26 @@ void detail::intersect_polygon_disk(std::span<const Vec2> polygon, Vec2 centre, 
     return;
 }
 
-namespace {
-
-// The distance of p inside side k of a convex counter-clockwise polygon (negative outside it).
-double inside_side(std::span<const Vec2> polygon, std::size_t k, Vec2 p) {
+double inside_side_distance(std::span<const Vec2> polygon, std::size_t k, Vec2 p) {
     const Vec2 a = polygon[k];
     const Vec2 e = polygon[(k + 1) % polygon.size()] - a;
     return cross(e, p - a) / norm(e);
 }
 
-}  // namespace
+double convex_polygon_depth(std::span<const Vec2> polygon, Vec2 p) {
+    double depth = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < polygon.size(); ++k) depth = std::min(depth, inside_side_distance(polygon, k, p));
+    return depth;
+}
+
+Box bounds_of(std::span<const Vec2> points) {
+    Box b{points.front(), points.front()};
+    for (const Vec2 v : points) {
+        b.min = {std::min(b.min.x, v.x), std::min(b.min.y, v.y)};
+        b.max = {std::max(b.max.x, v.x), std::max(b.max.y, v.y)};
+    }
+    return b;
+}
 
 double Shape::area() const {
     switch (kind) {
@@ -278,26 +288,14 @@ bool Shape::contains(Vec2 p) const {
     switch (kind) {
         case Kind::disk: return squared_norm(p - centre) <= radius * radius;
         case Kind::rectangle: return rectangle.contains(p);
-        case Kind::polygon:
-            if (vertices.size() < 3) return false;
-            for (std::size_t k = 0; k < vertices.size(); ++k)
-                if (inside_side(vertices, k, p) < 0.0) return false;
-            return true;
+        case Kind::polygon: return vertices.size() >= 3 && convex_polygon_depth(vertices, p) >= 0.0;
     }
     return false;
 }
 
 Box Shape::bounds() const {
     if (kind == Kind::rectangle) return rectangle;
-    if (kind == Kind::polygon) {
-        if (vertices.empty()) return Box{centre, centre};
-        Box b{vertices.front(), vertices.front()};
-        for (const Vec2 v : vertices) {
-            b.min = {std::min(b.min.x, v.x), std::min(b.min.y, v.y)};
-            b.max = {std::max(b.max.x, v.x), std::max(b.max.y, v.y)};
-        }
-        return b;
-    }
+    if (kind == Kind::polygon) return vertices.empty() ? Box{centre, centre} : bounds_of(vertices);
     return Box{centre - Vec2{radius, radius}, centre + Vec2{radius, radius}};
 }
 

@@ -25,23 +25,9 @@ std::string point_text(Vec2 p) {
     return text;
 }
 
-// The distance of p inside the polygon's side k (negative outside it): its inward normal is the side's
-// direction turned by +90°, the polygon being counter-clockwise.
-double inside_distance(std::span<const Vec2> polygon, std::size_t k, Vec2 p) {
-    const Vec2 a = polygon[k];
-    const Vec2 e = polygon[(k + 1) % polygon.size()] - a;
-    return cross(e, p - a) / norm(e);
-}
-
 Vec2 inward_normal(std::span<const Vec2> polygon, std::size_t k) {
     const Vec2 e = polygon[(k + 1) % polygon.size()] - polygon[k];
     return Vec2{-e.y, e.x} / norm(e);
-}
-
-double polygon_depth(std::span<const Vec2> polygon, Vec2 p) {
-    double depth = std::numeric_limits<double>::infinity();
-    for (std::size_t k = 0; k < polygon.size(); ++k) depth = std::min(depth, inside_distance(polygon, k, p));
-    return depth;
 }
 
 // The distance from p to the segment a–b.
@@ -102,17 +88,12 @@ double Obstacle::area() const {
 
 Box Obstacle::bounds() const {
     if (kind == Kind::disk) return Box{centre - Vec2{radius, radius}, centre + Vec2{radius, radius}};
-    Box b{vertices.front(), vertices.front()};
-    for (const Vec2 v : vertices) {
-        b.min = {std::min(b.min.x, v.x), std::min(b.min.y, v.y)};
-        b.max = {std::max(b.max.x, v.x), std::max(b.max.y, v.y)};
-    }
-    return b;
+    return bounds_of(vertices);
 }
 
 bool Obstacle::contains(Vec2 p, double tolerance) const {
     if (kind == Kind::disk) return radius - norm(p - centre) > tolerance;
-    return polygon_depth(vertices, p) > tolerance;
+    return convex_polygon_depth(vertices, p) > tolerance;
 }
 
 double domain_area(const Box& box, std::span<const Obstacle> obstacles) {
@@ -152,7 +133,7 @@ bool obstacles_overlap(const Obstacle& a, const Obstacle& b, double tolerance) {
     if (a.kind == Kind::polygon && b.kind == Kind::polygon) return polygon_overlap(a.vertices, b.vertices) > tolerance;
     const Obstacle& disk = a.kind == Kind::disk ? a : b;
     const Obstacle& polygon = a.kind == Kind::disk ? b : a;
-    if (polygon_depth(polygon.vertices, disk.centre) >= 0.0) return true;
+    if (convex_polygon_depth(polygon.vertices, disk.centre) >= 0.0) return true;
     double distance = std::numeric_limits<double>::infinity();
     const std::size_t n = polygon.vertices.size();
     for (std::size_t k = 0; k < n; ++k)
@@ -196,8 +177,8 @@ SegmentPart segment_inside(const Obstacle& o, Vec2 a, Vec2 b) {
     SegmentPart part{0.0, 1.0};
     const std::size_t n = o.vertices.size();
     for (std::size_t k = 0; k < n && part.t0 < part.t1; ++k) {
-        const double fa = inside_distance(o.vertices, k, a);
-        const double fb = inside_distance(o.vertices, k, b);
+        const double fa = inside_side_distance(o.vertices, k, a);
+        const double fb = inside_side_distance(o.vertices, k, b);
         if (fa < 0.0 && fb < 0.0) return {};
         if (fa < 0.0) part.t0 = std::max(part.t0, fa / (fa - fb));
         else if (fb < 0.0) part.t1 = std::min(part.t1, fa / (fa - fb));
@@ -227,7 +208,7 @@ bool keep_out_of_obstacles(std::span<const Obstacle> obstacles, const Box& box, 
             depth = std::numeric_limits<double>::infinity();
             for (std::size_t k = 0; k < o.vertices.size(); ++k) {
                 if (side_on_box(o.vertices, k, box)) continue;
-                const double d = inside_distance(o.vertices, k, p);
+                const double d = inside_side_distance(o.vertices, k, p);
                 if (d < depth) {
                     depth = d;
                     n = -inward_normal(o.vertices, k);

@@ -63,12 +63,6 @@ std::vector<Vec2> clip(const std::vector<Vec2>& polygon, Vec2 a, Vec2 b, bool ke
     return out;
 }
 
-double area_of(const std::vector<Vec2>& polygon) {
-    double twice = 0.0;
-    for (std::size_t k = 0; k < polygon.size(); ++k) twice += cross(polygon[k], polygon[(k + 1) % polygon.size()]);
-    return 0.5 * twice;
-}
-
 std::vector<Vec2> obstacle_polygon(const Obstacle& obstacle) {
     if (obstacle.kind == Obstacle::Kind::polygon) return obstacle.vertices;
     const int sides = static_cast<int>(std::ceil(2.0 * std::numbers::pi / outline_max_arc_angle));
@@ -81,11 +75,7 @@ std::vector<Vec2> obstacle_polygon(const Obstacle& obstacle) {
 }
 
 bool bounds_meet(const std::vector<Vec2>& polygon, const Box& box) {
-    Box own{polygon.front(), polygon.front()};
-    for (const Vec2 p : polygon) {
-        own.min = {std::min(own.min.x, p.x), std::min(own.min.y, p.y)};
-        own.max = {std::max(own.max.x, p.x), std::max(own.max.y, p.y)};
-    }
+    const Box own = bounds_of(polygon);
     return own.min.x < box.max.x && box.min.x < own.max.x && own.min.y < box.max.y && box.min.y < own.max.y;
 }
 
@@ -94,7 +84,7 @@ bool bounds_meet(const std::vector<Vec2>& polygon, const Box& box) {
 std::vector<std::vector<Vec2>> outline_outside_obstacles(std::vector<Vec2> outline, std::span<const Obstacle> obstacles) {
     std::vector<std::vector<Vec2>> pieces;
     if (outline.size() < 3) return pieces;
-    const double floor = 1e-12 * std::abs(area_of(outline));
+    const double floor = 1e-12 * std::abs(polygon_area(outline));
     pieces.push_back(std::move(outline));
     for (const Obstacle& obstacle : obstacles) {
         const std::vector<Vec2> sides = obstacle_polygon(obstacle);
@@ -110,7 +100,7 @@ std::vector<std::vector<Vec2>> outline_outside_obstacles(std::vector<Vec2> outli
                 const Vec2 a = sides[k];
                 const Vec2 b = sides[(k + 1) % sides.size()];
                 std::vector<Vec2> outside = clip(inside, a, b, false);
-                if (outside.size() >= 3 && area_of(outside) > floor) next.push_back(std::move(outside));
+                if (outside.size() >= 3 && polygon_area(outside) > floor) next.push_back(std::move(outside));
                 inside = clip(inside, a, b, true);
             }
         }

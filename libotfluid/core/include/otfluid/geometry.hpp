@@ -86,6 +86,14 @@ struct Moments {
 Moments polygon_moments(std::span<const Vec2> polygon, Vec2 about);
 double polygon_area(std::span<const Vec2> polygon);
 Vec2 polygon_centroid(std::span<const Vec2> polygon);
+// The distance of p inside side k (vertex k to k + 1) of a counter-clockwise polygon, negative outside it:
+// the side's inward normal is its direction turned by +90°.
+double inside_side_distance(std::span<const Vec2> polygon, std::size_t k, Vec2 p);
+// The smallest of those over the sides: how deep p lies inside a convex counter-clockwise polygon
+// (negative outside it, +∞ for no sides).
+double convex_polygon_depth(std::span<const Vec2> polygon, Vec2 p);
+// The smallest box that holds the points (not empty).
+Box bounds_of(std::span<const Vec2> points);
 
 // One piece of the boundary of (convex polygon) ∩ (disk), counter-clockwise: either the part of polygon
 // edge `edge` (index k: the edge from vertex k to vertex k+1) that lies in the disk, or an arc of the

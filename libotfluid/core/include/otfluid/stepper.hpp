@@ -101,6 +101,9 @@ inline constexpr int max_rejections = 3;
 // cells in 171 steps of 185.
 inline constexpr double smooth_start_move = 1.0;
 
+// Whether some fluid has surface tension σ > 0 (docs/math.md, (C1)): else none of it is computed.
+bool has_surface_tension(const StepperDef& def);
+
 // The OT problem every solve of a stepper with this definition poses (for a solve outside the stepper).
 inline OtDef ot_def(const StepperDef& def, bool keep_boundaries = false) {
     OtDef ot;
@@ -108,7 +111,7 @@ inline OtDef ot_def(const StepperDef& def, bool keep_boundaries = false) {
     ot.free_surface = def.free_surface;
     ot.keep_boundaries = keep_boundaries;
     ot.edge_midpoints = def.warm_start == WarmStart::predicted;   // the next step's predictor reads them
-    for (const double sigma : def.surface_tensions) ot.edge_midpoints = ot.edge_midpoints || sigma > 0.0;   // (C7)
+    ot.edge_midpoints = ot.edge_midpoints || has_surface_tension(def);   // (C7)
     ot.solver = def.solver;
     ot.obstacles = def.obstacles;
     return ot;
@@ -211,13 +214,12 @@ void add_body_force(const StepperDef& def, double time, std::span<const Vec2> po
 // (S1): the spring (c_i − x_i) / (ε² ρ_i) towards each cell's centroid in `diagram` (the solve at `positions`).
 void add_spring(const StepperDef& def, std::span<const int> fluid, const PowerDiagram& diagram,
                 std::span<const Vec2> positions, std::span<Vec2> accelerations);
-// Surface tension (docs/math.md, (C1)-(C10); otfluid/surface_tension.hpp): the force −dE/dx_i / m_i of
-// E = Σ σ_i L_i^arc through the transport, at `solve` (the solve at `positions`); nothing without σ > 0.
-// Its J_w factorisation is the one the next predictor reuses.
-bool has_surface_tension(const StepperDef& def);
 // The tensions against the definition: one per fluid (or one), finite and ≥ 0, and σ > 0 only with a free
 // surface and no obstacles; otfluid::Error naming the fluid and value otherwise.
 void check_surface_tension(const StepperDef& def);
+// Surface tension (docs/math.md, (C1)-(C10); otfluid/surface_tension.hpp): the force −dE/dx_i / m_i of
+// E = Σ σ_i L_i^arc through the transport, at `solve` (the solve at `positions`); nothing without σ > 0.
+// Its J_w factorisation is the one the next predictor reuses.
 void add_surface_tension(const StepperDef& def, std::span<const int> fluid, OtSolver& solver, const OtResult& solve,
                          std::span<const Vec2> positions, std::span<Vec2> accelerations);
 // Σ σ_i L_i^arc of a diagram (C1); 0 without surface tension.
