@@ -60,8 +60,9 @@ void case_archimedes(const CaseOptions& options) {
                 sum_y2 += force.y * force.y;
                 ++samples;
             }
-            kinetic = stepper.energies().kinetic;
-            potential = stepper.energies().potential;
+            const otfluid::Energies energies = stepper.energies();
+            kinetic = energies.kinetic;
+            potential = energies.potential;
             return true;
         });
         const double mean_x = sum_x / static_cast<double>(std::max(samples, 1L));

@@ -104,7 +104,8 @@ void case_hydrostatic(const CaseOptions& options) {
         const Pressures pressures = measure(ot, simulation.state.positions, scene.simulation.epsilon, h);
         double kinetic_ratio = 0.0;
         const RunResult result = run_steps(simulation, steps, [&](const otfluid::Stepper& stepper) {
-            kinetic_ratio = stepper.energies().kinetic / stepper.energies().potential;
+            const otfluid::Energies energies = stepper.energies();
+            kinetic_ratio = energies.kinetic / energies.potential;
             return true;
         });
         summary.row().add(n).add(std::string(otfluid::to_string(run.lattice))).add(run.softness)
