@@ -9,6 +9,9 @@ add_executable(otfluid-tests main.cpp ${OTFLUID_TEST_SOURCES})
 target_link_libraries(otfluid-tests PRIVATE otfluid::otfluid Catch2::Catch2 PNG::PNG GIF::GIF)
 # test_cli.cpp checks the app's table of flags against the scene schema.
 target_include_directories(otfluid-tests PRIVATE "${PROJECT_SOURCE_DIR}/apps/otfluid-run")
+# test_power_filter.cpp checks the CGAL backend's filtered power test against CGAL's own.
+target_include_directories(otfluid-tests PRIVATE "${PROJECT_SOURCE_DIR}/libotfluid/core/src")
+target_link_libraries(otfluid-tests PRIVATE CGAL::CGAL)
 otfluid_set_warnings(otfluid-tests)
 target_compile_definitions(otfluid-tests PRIVATE
   OTFLUID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -32,12 +32,13 @@
 #include <utility>
 
 #include "cell_clipping.hpp"
+#include "cgal_power_traits.hpp"
 #include "power_diagram_builder.hpp"
 
 namespace otfluid::detail {
 namespace {
 
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Kernel = PowerFilteredKernel;  // Epick, its power test filtered (cgal_power_traits.hpp)
 using VertexBase = CGAL::Triangulation_vertex_base_with_info_2<int, Kernel, CGAL::Regular_triangulation_vertex_base_2<Kernel>>;
 using FaceBase = CGAL::Regular_triangulation_face_base_2<Kernel>;
 using Tds = CGAL::Triangulation_data_structure_2<VertexBase, FaceBase>;
