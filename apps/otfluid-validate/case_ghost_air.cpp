@@ -718,6 +718,12 @@ Outcome free_fall(const std::string& variant, long particles, double h_over_epsi
     return outcome;
 }
 
+// The name of a ghost variant on the elliptical drop and the dam break.
+std::string band_variant(GhostMode mode, const Band& band) {
+    if (mode != GhostMode::band) return "ghosts-balanced";
+    return band.uniform_surface ? "ghosts-band-uniform" : band.fade > 0.0 ? "ghosts-band-fade" : "ghosts-band";
+}
+
 // Monaghan's drop as case_air_remedy runs it (N = 1003, ε = 0.001): b(0.0076) against the ODE (V5), and
 // a·b/R² − 1 at the end; by the stepper (exclusion 0) or with balanced ghosts.
 Outcome stretching_drop(double exclusion, GhostMode mode = GhostMode::balanced, Band band = {}) {
@@ -728,7 +734,7 @@ Outcome stretching_drop(double exclusion, GhostMode mode = GhostMode::balanced, 
     const long steps = std::lround(0.0076 / scene.simulation.dt);
     Outcome outcome;
     outcome.name = "elliptical-drop";
-    outcome.variant = exclusion > 0.0 ? (mode == GhostMode::band ? (band.fade > 0.0 ? "ghosts-band-fade" : "ghosts-band") : "ghosts-balanced") : "baseline";
+    outcome.variant = exclusion > 0.0 ? band_variant(mode, band) : "baseline";
     outcome.band = band;
     outcome.measure = "b(0.0076) / exact − 1";
     outcome.particles = 1003;
@@ -768,7 +774,7 @@ Outcome dam_break(double exclusion, GhostMode mode = GhostMode::balanced, Band b
     const double time_scale = std::sqrt(2.0 * g / 0.25);
     Outcome outcome;
     outcome.name = "dam-break";
-    outcome.variant = exclusion > 0.0 ? (mode == GhostMode::band ? (band.fade > 0.0 ? "ghosts-band-fade" : "ghosts-band") : "ghosts-balanced") : "baseline";
+    outcome.variant = exclusion > 0.0 ? band_variant(mode, band) : "baseline";
     outcome.band = band;
     outcome.measure = "T(Z = 3) − 2.51 (Martin & Moyce)";
     outcome.particles = n;
@@ -860,8 +866,8 @@ void case_ghost_air(const CaseOptions& options) {
             outcomes.push_back(dam_break(exclusion));
         }
     // The band (F1)-(F7): the shared weight w_g swept, then the variants of the ghosts' placement and of the
-    // surface's force, all at exclusion 1; the faded band also at N = 1000, weightless, and on the
-    // elliptical drop and the dam break, with the plain band beside it.
+    // surface's force, all at exclusion 1; the faded band also at N = 1000, and the band's variants
+    // weightless and on the elliptical drop and the dam break.
     const Band band{1.0, 3.0};
     const Band faded{1.5, 3.0, false, 0.5};
     const Band mirror{2.0, 3.0, true};
@@ -872,7 +878,8 @@ void case_ghost_air(const CaseOptions& options) {
     } else {
         for (const double weight : {1.0, 2.0})
             outcomes.push_back(free_fall("ghosts-band", 250, 0.0, 1.0, GhostMode::band, 0.0, Band{1.0, weight}));
-        outcomes.push_back(free_fall("ghosts-band", 250, 0.0, 1.0, GhostMode::band, 0.0, band));
+        for (const double weight : {3.0, 4.0})
+            outcomes.push_back(free_fall("ghosts-band", 250, 0.0, 1.0, GhostMode::band, 0.0, Band{1.0, weight}));
         outcomes.push_back(free_fall("ghosts-band-fade", 250, 0.0, 1.0, GhostMode::band, 0.0, faded));
         outcomes.push_back(free_fall("ghosts-band-mirror", 250, 0.0, 1.0, GhostMode::band, 0.0, mirror));
         outcomes.push_back(free_fall("ghosts-band-uniform", 250, 0.0, 1.0, GhostMode::band, 0.0, uniform));
@@ -880,10 +887,13 @@ void case_ghost_air(const CaseOptions& options) {
         outcomes.push_back(free_fall("ghosts-band", 250, 0.0, 1.0, GhostMode::band, 2.0, band));
         outcomes.push_back(free_fall("ghosts-band-fade", 250, 0.0, 1.0, GhostMode::band, 2.0, faded));
         outcomes.push_back(free_fall("ghosts-band-uniform", 250, 0.0, 1.0, GhostMode::band, 2.0, uniform));
-        for (const Band& b : {band, faded}) {
+        for (const Band& b : {band, faded, uniform}) {
             outcomes.push_back(stretching_drop(1.0, GhostMode::band, b));
             outcomes.push_back(dam_break(1.0, GhostMode::band, b));
         }
+        // What b depends on: the exclusion distance and w_g.
+        for (const double exclusion : {0.75, 1.25}) outcomes.push_back(stretching_drop(exclusion, GhostMode::band, faded));
+        outcomes.push_back(stretching_drop(1.0, GhostMode::band, Band{1.5, 6.0, false, 0.5}));
     }
     for (const Outcome& o : outcomes) {
         table.row().add(o.name).add(o.measure).add(o.variant).add(o.particles).add(o.epsilon).add(o.h_over_epsilon).add(o.exclusion)

@@ -280,11 +280,13 @@ ghost = read("ghost_air.csv")
 if ghost:
     out.append("### A liquid without surface tension: ghost air and ε from N\n")
     out.append(table(["case", "error measure", "variant", "N", "h/ε", "exclusion [h]", "steps", "wall s", "error",
-                      "min fluid fraction", "final fluid fraction", "a·b/R² − 1", "internal speed / g·0.3 s", "ghosts"],
+                      "min fluid fraction", "final fluid fraction", "a·b/R² − 1", "internal speed / g·0.3 s", "ghosts",
+                      "diagrams", "w_g [λ]", "band [h]", "fade [h]"],
                      [[r["case"], r["error_measure"], r["variant"], r["particles"], g(r["h_over_epsilon"]),
                        g(r["exclusion"]), r["steps"], g(r["seconds"]), g(r["error"]), g(r["min_fluid_fraction"], 4),
                        g(r["final_fluid_fraction"], 4), g(r["max_area_inflation"]), g(r["max_internal_speed"]),
-                       r["ghosts"]] for r in ghost]))
+                       r["ghosts"], r.get("diagrams", ""), g(r.get("ghost_weight", 0)), g(r.get("band_layers", 0)),
+                       g(r.get("fade", 0))] for r in ghost]))
 
 # --- fluid fraction, case by case -----------------------------------------------------------------------
 panels = [p for p in [("free fall (Newton, 10⁻⁶)", "t [s]", free_series, lambda r: r["particles"],
@@ -311,7 +313,8 @@ if panels or ghost:
         ax = axes[0][count - 1]
         falls = [r for r in ghost if r["case"] == "free-fall"]
         labels = [f"{r['variant']} N={r['particles']}" + (f" h/ε={g(r['h_over_epsilon'])}" if r["variant"] == "epsilon" else "")
-                  + (f" x{g(r['exclusion'])}" if num(r, "exclusion") > 0 else "") for r in falls]
+                  + (f" x{g(r['exclusion'])}" if num(r, "exclusion") > 0 else "")
+                  + (f" w{g(r['ghost_weight'])}" if float(r.get("ghost_weight", 0)) > 0 else "") for r in falls]
         ax.barh(range(len(falls)), [num(r, "min_fluid_fraction") for r in falls], color="tab:blue")
         ax.set_yticks(range(len(falls)), labels, fontsize=6)
         ax.axvline(0.99, color="tab:red", lw=0.8, label="goal 0.99")
