@@ -598,6 +598,7 @@ struct Outcome {
     long ghosts = 0;               // at the end
     long diagrams = 0;             // power diagrams built, the first solve's included
     Band band;                     // -band's
+    double particle_b_error = 0.0; // elliptical drop: b / exact − 1 from the particles' positions alone
     std::string status = "ok";
 };
 
@@ -746,6 +747,22 @@ Outcome stretching_drop(double exclusion, GhostMode mode = GhostMode::balanced, 
         const auto [a, b] = semi_axes(fluid_inertia(diagram, sites, weights, labels, 0));
         outcome.com_error = b / 1.944517 - 1.0;  // b(0.0076) of the ODE (V5)
         outcome.max_area_ratio = a * b - 1.0;
+        // The same from the particles alone (point masses: their cells' own inertia, λ/(4π) per axis, is
+        // 0.03 % of b²/4): whether the cells' b or the particles' motion differs between variants.
+        Inertia points;
+        const auto& areas = simulation.stepper.target_areas;
+        for (std::size_t i = 0; i < areas.size(); ++i) {
+            points.area += areas[i];
+            points.centroid += areas[i] * sites[i];
+        }
+        points.centroid = (1.0 / points.area) * points.centroid;
+        for (std::size_t i = 0; i < areas.size(); ++i) {
+            const Vec2 d = sites[i] - points.centroid;
+            points.xx += areas[i] * d.x * d.x / points.area;
+            points.yy += areas[i] * d.y * d.y / points.area;
+            points.xy += areas[i] * d.x * d.y / points.area;
+        }
+        outcome.particle_b_error = semi_axes(points).second / 1.944517 - 1.0;
     };
     if (exclusion <= 0.0) {
         run_stepper(simulation, steps, outcome, [&](const otfluid::Stepper& stepper, double) {
@@ -837,7 +854,7 @@ void check_fluid_weights() {
 void case_ghost_air(const CaseOptions& options) {
     Table table({"case", "error_measure", "variant", "particles", "epsilon", "h_over_epsilon", "exclusion", "steps", "seconds", "error",
                  "min_fluid_fraction", "final_fluid_fraction", "max_area_inflation", "max_internal_speed", "ghosts", "status",
-                 "diagrams", "band_layers", "ghost_weight", "fade"});
+                 "diagrams", "band_layers", "ghost_weight", "fade", "particle_b_error"});
     std::vector<Outcome> outcomes;
     // The stepper's variants at two sizes; the ghosts (a few solves of 10-15 times the sites per step) at
     // the smaller one.
@@ -898,7 +915,7 @@ void case_ghost_air(const CaseOptions& options) {
     for (const Outcome& o : outcomes) {
         table.row().add(o.name).add(o.measure).add(o.variant).add(o.particles).add(o.epsilon).add(o.h_over_epsilon).add(o.exclusion)
             .add(o.steps).add(o.seconds).add(o.com_error).add(o.min_fraction).add(o.final_fraction).add(o.max_area_ratio)
-            .add(o.max_internal_speed).add(o.ghosts).add(o.status).add(o.diagrams).add(o.band.layers).add(o.band.weight).add(o.band.fade);
+            .add(o.max_internal_speed).add(o.ghosts).add(o.status).add(o.diagrams).add(o.band.layers).add(o.band.weight).add(o.band.fade).add(o.particle_b_error);
         std::cout << "ghost-air: " << o.name << " " << o.variant << " N = " << o.particles << " h/ε " << otfluid::rounded_text(o.h_over_epsilon, 3)
                   << (o.exclusion > 0.0 ? " exclusion " + otfluid::rounded_text(o.exclusion, 3) : std::string())
                   << ": error " << otfluid::rounded_text(o.com_error, 3) << ", fluid fraction ≥ "

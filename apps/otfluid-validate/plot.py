@@ -281,12 +281,12 @@ if ghost:
     out.append("### A liquid without surface tension: ghost air and ε from N\n")
     out.append(table(["case", "error measure", "variant", "N", "h/ε", "exclusion [h]", "steps", "wall s", "error",
                       "min fluid fraction", "final fluid fraction", "a·b/R² − 1", "internal speed / g·0.3 s", "ghosts",
-                      "diagrams", "w_g [λ]", "band [h]", "fade [h]"],
+                      "diagrams", "w_g [λ]", "band [h]", "fade [h]", "b/exact − 1 (particles)"],
                      [[r["case"], r["error_measure"], r["variant"], r["particles"], g(r["h_over_epsilon"]),
                        g(r["exclusion"]), r["steps"], g(r["seconds"]), g(r["error"]), g(r["min_fluid_fraction"], 4),
                        g(r["final_fluid_fraction"], 4), g(r["max_area_inflation"]), g(r["max_internal_speed"]),
                        r["ghosts"], r.get("diagrams", ""), g(r.get("ghost_weight", 0)), g(r.get("band_layers", 0)),
-                       g(r.get("fade", 0))] for r in ghost]))
+                       g(r.get("fade", 0)), g(r.get("particle_b_error", 0))] for r in ghost]))
 
 # --- fluid fraction, case by case -----------------------------------------------------------------------
 panels = [p for p in [("free fall (Newton, 10⁻⁶)", "t [s]", free_series, lambda r: r["particles"],
