@@ -727,15 +727,16 @@ std::string band_variant(GhostMode mode, const Band& band) {
 
 // Monaghan's drop as case_air_remedy runs it (N = 1003, ε = 0.001): b(0.0076) against the ODE (V5), and
 // a·b/R² − 1 at the end; by the stepper (exclusion 0) or with balanced ghosts.
-Outcome stretching_drop(double exclusion, GhostMode mode = GhostMode::balanced, Band band = {}) {
+// `omega_dt` ω dt (0.25; 0.125 to see which part of b is the step's).
+Outcome stretching_drop(double exclusion, GhostMode mode = GhostMode::balanced, Band band = {}, double omega_dt = 0.25) {
     otfluid::SceneDef scene = stretching_drop_scene();
     apply(SolveSettings{}, scene);
-    scene.simulation.dt = 0.25 * scene.simulation.epsilon;
+    scene.simulation.dt = omega_dt * scene.simulation.epsilon;
     const otfluid::Simulation simulation = otfluid::make_simulation(scene);
     const long steps = std::lround(0.0076 / scene.simulation.dt);
     Outcome outcome;
     outcome.name = "elliptical-drop";
-    outcome.variant = exclusion > 0.0 ? band_variant(mode, band) : "baseline";
+    outcome.variant = std::string(exclusion > 0.0 ? band_variant(mode, band) : "baseline") + (omega_dt != 0.25 ? "-dt/2" : "");
     outcome.band = band;
     outcome.measure = "b(0.0076) / exact − 1";
     outcome.particles = 1003;
@@ -911,6 +912,9 @@ void case_ghost_air(const CaseOptions& options) {
         // What b depends on: the exclusion distance and w_g.
         for (const double exclusion : {0.75, 1.25}) outcomes.push_back(stretching_drop(exclusion, GhostMode::band, faded));
         outcomes.push_back(stretching_drop(1.0, GhostMode::band, Band{1.5, 6.0, false, 0.5}));
+        // And the step's share: both at half the step.
+        outcomes.push_back(stretching_drop(0.0, GhostMode::balanced, {}, 0.125));
+        outcomes.push_back(stretching_drop(1.0, GhostMode::band, faded, 0.125));
     }
     for (const Outcome& o : outcomes) {
         table.row().add(o.name).add(o.measure).add(o.variant).add(o.particles).add(o.epsilon).add(o.h_over_epsilon).add(o.exclusion)
