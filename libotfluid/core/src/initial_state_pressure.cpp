@@ -1,7 +1,8 @@
 // The pressurised start (docs/math.md, "Pressurised start" (I1)-(I6)): the pressure a flow needs at t = 0,
 // from the pressure Poisson problem on the power diagram (finite volumes on the cells, the area Jacobian
 // (N1)-(N2) its matrix), the acceleration a = g − ∇p/ρ it gives, and the sites moved so that the springs
-// hold it from the first step: x = c(x) − ε² ρ (a − g), by settle_to_rest's fixed-point iteration.
+// hold it from the first step: x = c(x) − ε² ρ (a − g), by settle_to_rest's fixed-point iteration; with
+// surface tension, balanced against its force by damped steps instead ((D1)-(D5)).
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -16,6 +17,7 @@
 #include "otfluid/initial_state.hpp"
 #include "otfluid/ot_solver.hpp"
 #include "otfluid/power_diagram.hpp"
+#include "otfluid/surface_tension.hpp"
 
 namespace otfluid {
 
@@ -75,6 +77,100 @@ bool faces_interior_air(std::size_t i, Vec2 middle, Vec2 normal, double reach, s
 struct Matrix2 {
     double xx = 0.0, xy = 0.0, yx = 0.0, yy = 0.0;
 };
+
+// The sites at the balance of the springs, the fixed offsets d and the surface-tension force (D3):
+//   A_i = (c_i − x_i − d_i) / (ε² ρ_i) + f_i / (ρ_i λ_i) = 0,
+// the minimum of the springs' and the surface's energy plus the offsets' linear potential, by FIRE
+// (Bitzek et al. 2006): damped inertial steps whose velocity is turned towards the force and reset when it
+// climbs (D4). The fixed-point iteration of (I6) diverges here: the capillary waves of the cell size are
+// σ k³ ε² ≈ 10–100 times stiffer than the springs at k = π/h (D2).
+StackSettling capillary_rest(std::vector<Vec2>& positions, std::vector<double>& weights,
+                             std::span<const double> target_areas, std::span<const double> densities,
+                             std::span<const Vec2> offsets, const PressurisedStartDef& def, double target_residual) {
+    const std::size_t n = positions.size();
+    OtDef ot = def.ot;
+    ot.keep_boundaries = false;
+    ot.edge_midpoints = true;   // (C7)
+    double area = 0.0, rho_min = densities.empty() ? 1.0 : densities[0], sigma_max = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        area += target_areas[i];
+        rho_min = std::min(rho_min, densities[i]);
+        sigma_max = std::max(sigma_max, def.tensions[i]);
+    }
+    const double h = std::sqrt(area / static_cast<double>(std::max<std::size_t>(n, 1)));
+    const double eps2 = def.epsilon * def.epsilon;
+    // The fastest mode (D2): the springs' 1/(ε√ρ) or the cell-size capillary wave's sqrt(σ π³/(ρ h³)).
+    const double pi3 = std::numbers::pi * std::numbers::pi * std::numbers::pi;
+    const double omega = std::max(1.0 / (def.epsilon * std::sqrt(rho_min)), std::sqrt(sigma_max * pi3 / (rho_min * h * h * h)));
+    // Symplectic Euler is stable for ω dt < 2; 1.5 took the fewest iterations on a disk of 300 (D4).
+    const double dt_max = 1.5 / omega, dt_min = 1e-4 / omega;
+    // FIRE's constants as its authors give them.
+    constexpr int delay = 5;
+    constexpr double grow = 1.1, shrink = 0.5, alpha_start = 0.1, alpha_decay = 0.99;
+    double dt = 0.1 / omega, alpha = alpha_start;
+    int since_climb = 0;
+    std::vector<Vec2> velocities(n), accelerations(n), previous = positions;
+    std::vector<double> previous_weights = weights;
+    OtSolver solver;
+    StackSettling settling;
+    const double margin = 1e-9 * std::max(ot.box.width(), ot.box.height());
+    for (int iteration = 0; iteration <= def.max_capillary_iterations; ++iteration) {
+        const OtResult result = solver.solve(positions, target_areas, ot, weights);
+        if (!result.converged()) {
+            // A step that broke the transport (a cell hidden): back to the last good sites, at rest, half the step.
+            positions = previous;
+            weights = previous_weights;
+            std::fill(velocities.begin(), velocities.end(), Vec2{});
+            dt *= shrink;
+            alpha = alpha_start;
+            since_climb = 0;
+            if (iteration == 0 || dt < dt_min) {
+                settling.warning = "the OT solve " + std::string(to_string(result.status)) + ": " + result.reason;
+                return settling;
+            }
+            continue;
+        }
+        weights = result.weights;
+        previous = positions;
+        previous_weights = weights;
+        const std::vector<Vec2> forces = surface_tension_forces(solver, result, positions, target_areas, ot, def.tensions);
+        double residual = 0.0, power = 0.0, speed2 = 0.0, force2 = 0.0;
+        for (std::size_t i = 0; i < n; ++i) {
+            const double rho = densities[i];
+            const Vec2 spring = result.diagram.cells[i].centroid - positions[i] - offsets[i];
+            accelerations[i] = spring / (eps2 * rho) + forces[i] / (rho * target_areas[i]);
+            residual = std::max(residual, norm(accelerations[i]) * eps2 * rho / h);
+            const double m = rho * target_areas[i];
+            power += m * dot(accelerations[i], velocities[i]);
+            speed2 += m * squared_norm(velocities[i]);
+            force2 += m * squared_norm(accelerations[i]);
+        }
+        settling.iterations = iteration;
+        settling.residual = residual;
+        if (residual <= target_residual || iteration == def.max_capillary_iterations) break;
+        if (power > 0.0) {
+            const double mix = force2 > 0.0 ? alpha * std::sqrt(speed2 / force2) : 0.0;
+            for (std::size_t i = 0; i < n; ++i) velocities[i] = (1.0 - alpha) * velocities[i] + mix * accelerations[i];
+            if (++since_climb > delay) {
+                dt = std::min(grow * dt, dt_max);
+                alpha *= alpha_decay;
+            }
+        } else {
+            std::fill(velocities.begin(), velocities.end(), Vec2{});
+            dt *= shrink;
+            alpha = alpha_start;
+            since_climb = 0;
+        }
+        for (std::size_t i = 0; i < n; ++i) {
+            velocities[i] += dt * accelerations[i];
+            Vec2& x = positions[i];
+            x += dt * velocities[i];
+            x.x = std::clamp(x.x, ot.box.min.x + margin, ot.box.max.x - margin);
+            x.y = std::clamp(x.y, ot.box.min.y + margin, ot.box.max.y - margin);
+        }
+    }
+    return settling;
+}
 
 }  // namespace
 
@@ -265,6 +361,14 @@ PressurisedStart pressurised_start(std::vector<Vec2>& positions, std::vector<dou
     // 10⁻⁶ h of a site is 10⁻⁶ h/ε² of acceleration: far below the discretisation of a (I5).
     constexpr double target_residual = 1e-6;
     const double eps2 = def.epsilon * def.epsilon;
+    if (!def.tensions.empty() && def.tensions.size() != positions.size())
+        throw Error("pressurised start: " + std::to_string(def.tensions.size()) + " surface tensions for " +
+                    std::to_string(positions.size()) + " particles");
+    const bool capillary = std::any_of(def.tensions.begin(), def.tensions.end(), [](double s) { return s > 0.0; });
+    // 10⁻³ h: the balance with the surface force is a minimum found by damped steps (D4), which creep
+    // below that where a few cells sit near tangent circles; 10⁻³ h left a kinetic energy below 10⁻⁵ of the
+    // surface's on the disk of (D5).
+    constexpr double capillary_residual = 1e-3;
     std::vector<Vec2> offsets(positions.size());
     OtDef settle_def = def.ot;
     settle_def.keep_boundaries = false;
@@ -277,8 +381,10 @@ PressurisedStart pressurised_start(std::vector<Vec2>& positions, std::vector<dou
             std::copy(offsets.begin(), offsets.end(), out.begin());
             return true;
         };
-        start.settling = detail::settle_to_offsets(positions, weights, target_areas, settle_def, def.max_iterations,
-                                                   fixed_offsets, target_residual);
+        start.settling = capillary
+                             ? capillary_rest(positions, weights, target_areas, densities, offsets, def, capillary_residual)
+                             : detail::settle_to_offsets(positions, weights, target_areas, settle_def,
+                                                         def.max_iterations, fixed_offsets, target_residual);
         iterations += start.settling.iterations;
         start.settling.iterations = iterations;
         if (!start.settling.warning.empty()) return start;

@@ -701,6 +701,8 @@ void pressurise_start(const SceneDef& scene, Simulation& simulation) {
     def.ot.solver = simulation.stepper.solver;
     def.epsilon = scene.simulation.epsilon;
     def.gravity = scene.simulation.gravity;
+    if (has_surface_tension(simulation.stepper))
+        for (const int f : state.fluid) def.tensions.push_back(scene.fluids[static_cast<std::size_t>(f)].surface_tension);
     std::vector<double> weights = state.weights;
     std::vector<Vec2> positions = state.positions;
     const PressurisedStart start =

@@ -196,12 +196,19 @@ FlowPressure flow_pressure(const PowerDiagram& diagram, std::span<const Vec2> si
 // The sites moved so that the springs already hold that pressure (docs/math.md (I6)): the fixed point
 // x = c(x) − ε² ρ (a − g) by settle_to_rest's iteration, a from flow_pressure on the diagram each of two
 // passes starts from, held fixed within the pass. With u = 0 it is settle_to_rest's hydrostatic rest
-// (d_i = s_i ŷ) up to the discretisation of a ≈ 0 (exact for a closed box).
+// (d_i = s_i ŷ) up to the discretisation of a ≈ 0 (exact for a closed box). With surface tension the sites
+// are those where the springs, the offsets and the surface-tension force balance (D3): the residual is then
+// max |c − x − d + ε² f/λ| / h.
 struct PressurisedStartDef {
     OtDef ot;                  // box, free surface, solver (no obstacles)
     double epsilon = 0.01;
     Vec2 gravity{0.0, -9.81};
     int max_iterations = 200;
+    // σ_i per particle (N/m in 2D); empty or all 0: none. With σ > 0 the springs hold the pressure p_ε = p − μ
+    // (the capillary part μ is the transport's, (C10)) and the sites are relaxed to the balance with the
+    // surface-tension force (docs/math.md (D1)-(D5)), at most max_capillary_iterations steps.
+    std::vector<double> tensions;
+    int max_capillary_iterations = 2000;
 };
 struct PressurisedStart {
     StackSettling settling;            // iterations (both passes), residual max |c − x − d| / h, warning
