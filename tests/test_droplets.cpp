@@ -1,9 +1,12 @@
 // Drops with surface tension (docs/math.md (D1)-(D5), docs/scenes.md "Presets"): the pressurised start that
-// balances the springs against the surface-tension force, so that a drop with σ > 0 starts at rest.
+// balances the springs against the surface-tension force, so that a drop with σ > 0 starts at rest, and the
+// droplets preset, two drops that merge.
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <numeric>
 #include <string>
+#include <vector>
 
 #include <catch2/catch.hpp>
 
@@ -51,6 +54,20 @@ RestRun run_at_rest(const SceneDef& scene, double periods) {
     return run;
 }
 
+// Whether the cells form one body: every cell reached from cell 0 through shared edges.
+bool one_body(const PowerDiagram& diagram) {
+    std::vector<int> parent(diagram.cells.size());
+    std::iota(parent.begin(), parent.end(), 0);
+    const auto root = [&](int i) {
+        while (parent[static_cast<std::size_t>(i)] != i) i = parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+        return i;
+    };
+    for (const SharedEdge& e : diagram.edges) parent[static_cast<std::size_t>(root(e.i))] = root(e.j);
+    for (std::size_t i = 0; i < parent.size(); ++i)
+        if (root(static_cast<int>(i)) != root(0)) return false;
+    return true;
+}
+
 }  // namespace
 
 TEST_CASE("a drop with surface tension started with initial.pressure flow stays at rest, the layout bursts",
@@ -72,3 +89,30 @@ TEST_CASE("a drop with surface tension started with initial.pressure flow stays 
     CHECK(layout.largest_kinetic > 0.1 * circle);
 }
 
+TEST_CASE("droplets: the two drops merge into one, their surface shrinks and the energy does not grow", "[droplets][scene]") {
+    // The preset at 120 particles (h = 0.051) to t = 0.35: the drops touch at t ≈ 0.1 and merge. The surface
+    // energy they release goes into the flow: the total (kinetic + springs + surface) stays within 1 % of its
+    // start (0.4 % measured; the first contact's steps, where the touching circles' force is not smooth (C9),
+    // are what moves it: 1.6 % at twice the step), and the surface ends well below the two drops' (a merged
+    // round drop has 1/√2 of it).
+    const SceneDef scene = preset_scene("droplets", std::vector<std::string>{"fluid.0.particles=120", "simulation.end_time=0.35"});
+    const Simulation simulation = make_simulation(scene);
+    REQUIRE(simulation.setup.warning.empty());
+    Stepper stepper(simulation.stepper, simulation.state);
+    const Energies start = stepper.energies();
+    CHECK_FALSE(one_body(stepper.solve().diagram));
+    double largest_gain = 0.0;
+    for (long k = 0; k < scene.simulation.steps; ++k) {
+        const StepReport report = stepper.step();
+        INFO("step " << k << ": " << report.message);
+        REQUIRE(report.ok());
+        largest_gain = std::max(largest_gain, stepper.energies().total() / start.total() - 1.0);
+    }
+    const Energies end = stepper.energies();
+    INFO("surface " << start.surface << " -> " << end.surface << ", kinetic " << start.kinetic << " -> " << end.kinetic
+                    << ", largest gain of the total " << largest_gain);
+    CHECK(largest_gain < 0.01);
+    CHECK(end.surface < 0.85 * start.surface);
+    CHECK(end.kinetic > start.kinetic);   // the released surface energy drives the flow
+    CHECK(one_body(stepper.solve().diagram));
+}

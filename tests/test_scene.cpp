@@ -75,9 +75,9 @@ void check_same(const SceneDef& a, const SceneDef& b) {
 
 TEST_CASE("presets: drop first, each parses and makes a simulation of the right size", "[scene]") {
     const std::vector<std::string> names = preset_names();
-    REQUIRE(names.size() == 7);
+    REQUIRE(names.size() == 8);
     CHECK(names[0] == "drop");
-    for (const char* expected : {"course", "dam-break", "two-drops", "tank", "rayleigh-taylor", "sloshing"})
+    for (const char* expected : {"course", "dam-break", "two-drops", "tank", "rayleigh-taylor", "sloshing", "droplets"})
         CHECK(std::find(names.begin(), names.end(), expected) != names.end());
 
     for (const std::string& name : names) {
@@ -94,7 +94,9 @@ TEST_CASE("presets: drop first, each parses and makes a simulation of the right 
         // whose weights are not the scene's.
         CHECK(sim.state.weights.empty() == (name == "dam-break"));
         if (!sim.state.weights.empty()) CHECK(sim.state.weights.size() == n);
-        for (const Vec2 v : sim.state.velocities) CHECK(v == Vec2{});
+        // At rest, but droplets' two drops, which drift into each other at 0.5.
+        for (const Vec2 v : sim.state.velocities)
+            CHECK((name == "droplets" ? std::abs(v.x) == 0.5 && v.y == 0.0 : v == Vec2{}));
         for (const Vec2 p : sim.state.positions) CHECK(scene.box.contains(p));
         double total = 0.0;
         for (const double a : sim.stepper.target_areas) total += a;

@@ -243,7 +243,7 @@ inline constexpr int disk_obstacle_sides = 128;
 std::vector<Obstacle> computed_obstacles(const SceneDef& scene);
 
 // Built-in presets (the files under scenes/, compiled in): drop (default), course, dam-break,
-// two-drops, tank, rayleigh-taylor, sloshing.
+// two-drops, tank, rayleigh-taylor, sloshing, droplets.
 std::vector<std::string> preset_names();
 std::string_view preset_text(std::string_view name);  // throws otfluid::Error for an unknown name
 // The leading comment of a preset's file, without the '#' marks, as one paragraph.
