@@ -78,12 +78,12 @@ struct Matrix2 {
     double xx = 0.0, xy = 0.0, yx = 0.0, yy = 0.0;
 };
 
-// The sites at the balance of the springs, the fixed offsets d and the surface-tension force (D3):
+// The sites at the balance of the springs, the fixed offsets d and the surface-tension force (D2):
 //   A_i = (c_i − x_i − d_i) / (ε² ρ_i) + f_i / (ρ_i λ_i) = 0,
 // the minimum of the springs' and the surface's energy plus the offsets' linear potential, by FIRE
 // (Bitzek et al. 2006): damped inertial steps whose velocity is turned towards the force and reset when it
 // climbs (D4). The fixed-point iteration of (I6) diverges here: the capillary waves of the cell size are
-// σ k³ ε² ≈ 10–100 times stiffer than the springs at k = π/h (D2).
+// σ k³ ε² ≈ 10–100 times stiffer than the springs at k = π/h (D3).
 StackSettling capillary_rest(std::vector<Vec2>& positions, std::vector<double>& weights,
                              std::span<const double> target_areas, std::span<const double> densities,
                              std::span<const Vec2> offsets, const PressurisedStartDef& def, double target_residual) {
@@ -99,7 +99,7 @@ StackSettling capillary_rest(std::vector<Vec2>& positions, std::vector<double>& 
     }
     const double h = std::sqrt(area / static_cast<double>(std::max<std::size_t>(n, 1)));
     const double eps2 = def.epsilon * def.epsilon;
-    // The fastest mode (D2): the springs' 1/(ε√ρ) or the cell-size capillary wave's sqrt(σ π³/(ρ h³)).
+    // The fastest mode (D4): the springs' 1/(ε√ρ) or the cell-size capillary wave's sqrt(σ π³/(ρ h³)).
     const double pi3 = std::numbers::pi * std::numbers::pi * std::numbers::pi;
     const double omega = std::max(1.0 / (def.epsilon * std::sqrt(rho_min)), std::sqrt(sigma_max * pi3 / (rho_min * h * h * h)));
     // Symplectic Euler is stable for ω dt < 2; 1.5 took the fewest iterations on a disk of 300 (D4).
