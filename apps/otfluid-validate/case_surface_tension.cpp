@@ -50,20 +50,6 @@ otfluid::SceneDef drop_scene(long particles, double epsilon, double tension) {
     return scene;
 }
 
-// `steps` steps of `dt`, each followed by v ← factor v. The stepper is rebuilt from the damped state each
-// step (its constructor's solve starts from the converged weights).
-otfluid::State damped(otfluid::StepperDef def, otfluid::State state, double dt, long steps, double factor) {
-    def.dt = dt;
-    for (long k = 0; k < steps; ++k) {
-        otfluid::Stepper stepper(def, state);
-        if (const otfluid::StepReport report = stepper.step(); !report.ok())
-            throw otfluid::Error("surface tension: the relaxation failed at step " + std::to_string(k) + ": " + report.message);
-        state = stepper.state();
-        for (otfluid::Vec2& v : state.velocities) v = factor * v;
-    }
-    return state;
-}
-
 // Laplace's pressure in the scheme (C10): the capillary part μ = ∂E/∂A (C6), the multiplier of the areas,
 // averaged over the cells within R/2 of the centre of mass, plus the springs' part, the force (S6) of their
 // pressure on the upper half over the diameter (zero for a smooth surface, whose length is stationary in
@@ -129,9 +115,9 @@ void case_surface_tension(const CaseOptions& options) {
     const std::vector<Run> runs = options.quick ? std::vector<Run>{{250, 0.02, 1.0, 1.0}}
                                                 : std::vector<Run>{{250, 0.02, 1.0, 10.0}, {500, 0.02, 1.0, 3.0},
                                                                    {1000, 0.02, 1.0, 3.0}};
-    Table summary({"particles", "epsilon", "sigma", "dt", "h_over_epsilon", "laplace_ratio", "capillary_ratio",
+    Table summary({"particles", "epsilon", "sigma", "dt", "h_over_epsilon", "laplace_ratio", "laplace_spread", "capillary_ratio",
                    "cut_ratio", "interior_pressure", "pressure_floor", "length_ratio", "rest_kinetic_ratio", "periods", "period",
-                   "period_exact", "period_error", "energy_drift", "seconds", "status"});
+                   "period_exact", "period_error", "energy_drift", "mode_energy_drift", "seconds", "status"});
     Table series({"particles", "epsilon", "time", "deformation", "kinetic", "spring", "surface", "total"});
     for (const Run& run : runs) {
         const auto start = std::chrono::steady_clock::now();
@@ -145,10 +131,9 @@ void case_surface_tension(const CaseOptions& options) {
         const double laplace = run.tension / radius;
 
         // Laplace: the drop at rest with σ against the layout's floor at σ = 0.
-        otfluid::State rest = damped(def, simulation.state, def.dt / 5.0, 100, 0.8);
-        rest = damped(def, rest, def.dt, std::lround((options.quick ? 0.5 : 1.0) * period_exact / def.dt),
-                      1.0 - 2.0 * omega * def.dt);
-        const DropMeasures with = measure_drop(def, rest);
+        otfluid::State rest = damped_steps(def, simulation.state, def.dt / 5.0, 100, 0.8);
+        rest = damped_steps(def, rest, def.dt, std::lround((options.quick ? 0.5 : 1.0) * period_exact / def.dt),
+                           1.0 - 2.0 * omega * def.dt);
         const DropMeasures floor = measure_drop(without, simulation.state);
         const double h = std::sqrt(def.target_areas[0]);
 
@@ -162,64 +147,79 @@ void case_surface_tension(const CaseOptions& options) {
         state.weights.clear();
         state.previous_weights.clear();
         otfluid::Stepper stepper(def, state);
+        // The drop at rest unstretched, stepped beside: the motion the relaxation leaves (and the springs'
+        // ripple it carries) is taken out of Q by difference, and the mode's energy is the difference of the
+        // totals at the start.
+        otfluid::State still = rest;
+        for (otfluid::Vec2& v : still.velocities) v = {};
+        otfluid::Stepper resting(def, still);
         const long steps = std::lround(run.periods * period_exact / def.dt);
         const double energy0 = stepper.energies().total();
-        const double q0 = deformation(stepper.state());
-        double drift = 0.0, previous_q = q0, previous_t = 0.0;
-        bool armed = true;
-        std::vector<double> crossings;
+        const double mode_energy = energy0 - resting.energies().total();
+        const double q0 = deformation(stepper.state()) - deformation(resting.state());
+        double drift = 0.0;
+        ZeroCrossings crossings(stepper.state().time, q0);
+        // Laplace's pressure, averaged over 24 snapshots of the drop at rest along the run: one snapshot
+        // moves with the relaxation's path by a few % (C10).
+        const long sample_every = std::max(1L, steps / 24);
+        DropMeasures with;
+        double laplace_sum = 0.0, laplace_square = 0.0;
+        long samples = 0;
+        const auto sample = [&] {
+            const DropMeasures m = measure_drop(def, resting.state());
+            with.capillary += m.capillary;
+            with.cut += m.cut;
+            with.pressure += m.pressure;
+            with.length += m.length;
+            with.kinetic += m.kinetic;
+            const double ratio = (m.capillary + m.cut) / laplace;
+            laplace_sum += ratio;
+            laplace_square += ratio * ratio;
+            ++samples;
+        };
         std::string status = "ok";
         for (long k = 0; k < steps; ++k) {
+            if (k % sample_every == 0) sample();
             const otfluid::StepReport report = stepper.step();
-            if (!report.ok()) {
-                status = std::string(otfluid::to_string(report.status));
+            const otfluid::StepReport rest_report = report.ok() ? resting.step() : report;
+            if (!report.ok() || !rest_report.ok()) {
+                status = std::string(otfluid::to_string(report.ok() ? rest_report.status : report.status));
                 break;
             }
             const otfluid::Energies e = stepper.energies();
-            drift = std::max(drift, std::abs(e.total() / energy0 - 1.0));
-            const double q = deformation(stepper.state());
+            drift = std::max(drift, std::abs(e.total() - energy0));
+            const double q = deformation(stepper.state()) - deformation(resting.state());
             const double t = stepper.state().time;
-            // A crossing counts once the deformation has reached a third of its start since the last one, so
-            // that the springs' ripple about zero does not add crossings.
-            armed = armed || std::abs(q) > std::abs(q0) / 3.0;
-            if (armed && (q > 0.0) != (previous_q > 0.0)) {
-                crossings.push_back(previous_t + (t - previous_t) * previous_q / (previous_q - q));
-                armed = false;
-            }
-            previous_q = q;
-            previous_t = t;
+            crossings.add(t, q);   // the springs' ripple about zero adds none
             if (k % 8 == 0)
                 series.row().add(run.particles).add(run.epsilon).add(t).add(q).add(e.kinetic).add(e.spring).add(e.surface)
                     .add(e.total());
         }
-        // Zero crossings are half a period apart: the period from a fit of their times to their index (one
-        // crossing: a quarter period from the start).
-        double period = 0.0;
-        if (crossings.size() >= 2) {
-            std::vector<double> index(crossings.size());
-            for (std::size_t c = 0; c < index.size(); ++c) index[c] = static_cast<double>(c);
-            period = 2.0 * linear_fit(index, crossings).first;
-        } else if (crossings.size() == 1) {
-            period = 4.0 * crossings[0];
-        }
+        const double period = crossings.period();
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        for (double* m : {&with.capillary, &with.cut, &with.pressure, &with.length, &with.kinetic})
+            *m /= static_cast<double>(std::max(1L, samples));
+        const double laplace_mean = laplace_sum / static_cast<double>(std::max(1L, samples));
+        const double laplace_spread =
+            std::sqrt(std::max(0.0, laplace_square / static_cast<double>(std::max(1L, samples)) - laplace_mean * laplace_mean));
         const double length_ratio = with.length / (2.0 * std::numbers::pi * radius);
         const double laplace_ratio = (with.capillary + with.cut) / laplace;
         const double rest_kinetic = with.kinetic / (run.tension * with.length);
         summary.row().add(run.particles).add(run.epsilon).add(run.tension).add(def.dt).add(h / run.epsilon)
-            .add(laplace_ratio).add(with.capillary / laplace).add(with.cut / laplace).add(with.pressure).add(floor.pressure)
+            .add(laplace_ratio).add(laplace_spread).add(with.capillary / laplace).add(with.cut / laplace).add(with.pressure).add(floor.pressure)
             .add(length_ratio).add(rest_kinetic)
-            .add(run.periods).add(period).add(period_exact).add(period / period_exact - 1.0).add(drift).add(seconds)
+            .add(run.periods).add(period).add(period_exact).add(period / period_exact - 1.0).add(drift / std::abs(energy0)).add(drift / mode_energy).add(seconds)
             .add(status);
         std::cout << "surface-tension: N = " << run.particles << " eps = " << run.epsilon << " (h/eps "
                   << otfluid::rounded_text(h / run.epsilon, 3) << ", dt " << otfluid::rounded_text(def.dt, 3)
-                  << "): Laplace pressure / (sigma/R) = " << otfluid::rounded_text(laplace_ratio, 4) << " (capillary "
+                  << "): Laplace pressure / (sigma/R) = " << otfluid::rounded_text(laplace_ratio, 4) << " ± " << otfluid::rounded_text(laplace_spread, 2) << " (capillary "
                   << otfluid::rounded_text(with.capillary / laplace, 3) << " + springs " << otfluid::rounded_text(with.cut / laplace, 3)
                   << "), L / 2 pi R = "
                   << otfluid::rounded_text(length_ratio, 4) << "; mode-2 period " << otfluid::rounded_text(period, 4)
                   << " s against " << otfluid::rounded_text(period_exact, 4) << " ("
                   << otfluid::rounded_text(100.0 * (period / period_exact - 1.0), 3) << " %), energy drift "
-                  << otfluid::rounded_text(100.0 * drift, 3) << " % over " << otfluid::rounded_text(run.periods, 3)
+                  << otfluid::rounded_text(100.0 * drift / std::abs(energy0), 3) << " % of the total, "
+                  << otfluid::rounded_text(100.0 * drift / mode_energy, 3) << " % of the mode's, over " << otfluid::rounded_text(run.periods, 3)
                   << " periods, " << otfluid::rounded_text(seconds, 3) << " s " << status << std::endl;
     }
     summary.write(options.out / "surface_tension.csv");

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
         {"archimedes", case_archimedes},
         {"sloshing", case_sloshing},
         {"surface-tension", case_surface_tension},
+        {"capillary-waves", case_capillary_waves},
         {"pressurised-drop", case_pressurised_drop}, {"rotating-disk", case_rotating_disk},
     };
     CLI::App app{"otfluid-validate: the reference cases of docs/validation.md, as CSV tables", "otfluid-validate"};

@@ -286,6 +286,45 @@ if ghost:
                        g(r["final_fluid_fraction"], 4), g(r["max_area_inflation"]), g(r["max_internal_speed"]),
                        r["ghosts"]] for r in ghost]))
 
+# --- surface tension and capillary waves ---------------------------------------------------------------
+tension = read("surface_tension.csv")
+tension_series = read("surface_tension_series.csv")
+if tension:
+    out.append("### Surface tension: Laplace's pressure and the n = 2 oscillation (C8)-(C10)\n")
+    out.append(table(["N", "h/ε", "dt", "Laplace / (σ/R)", "L / 2πR", "periods", "mode-2 period error",
+                      "energy drift (total)", "energy drift (mode's)", "wall s"],
+                     [[r["particles"], g(r["h_over_epsilon"]), g(r["dt"]), g(r["laplace_ratio"], 4),
+                       g(r["length_ratio"], 4), g(r["periods"]), pct(r["period_error"]), g(r["energy_drift"]),
+                       g(r.get("mode_energy_drift", "nan")), g(r["seconds"])] for r in tension]))
+waves = read("capillary_waves.csv")
+waves_series = read("capillary_waves_series.csv")
+if waves:
+    out.append("### Capillary waves (W1)-(W5)\n")
+    out.append(table(["N", "h/ε", "σ", "dt", "crossings", "period error", "against (L3)",
+                      "capillary part of ω² / theory", "energy drift (wave's)", "wall s"],
+                     [[r["particles"], g(r["h_over_epsilon"]), g(r["sigma"]), g(r["dt"]), r["crossings"],
+                       pct(r["period_error"]), pct(r["period_error_eps"]),
+                       g(r["capillary_ratio"], 4) if num(r, "sigma") > 0 else "", g(r["energy_drift"]),
+                       g(r["seconds"])] for r in waves]))
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
+    groups = defaultdict(list)
+    for r in waves_series:
+        groups[(int(r["particles"]), float(r["sigma"]))].append(r)
+    for (n, sigma), rows in sorted(groups.items()):
+        t = [num(r, "time") for r in rows]
+        t0 = t[0]
+        ax[0 if sigma > 0 else 1].plot([x - t0 for x in t], [num(r, "amplitude") for r in rows], lw=0.7,
+                                       label=f"N={n}")
+    omega_of = {float(r["sigma"]): 2 * math.pi / num(r, "period_exact") for r in waves}
+    for panel, sigma in ((0, max(omega_of)), (1, 0.0)):
+        if sigma in omega_of:
+            t = [i * 0.002 for i in range(int(3 * 2 * math.pi / omega_of[sigma] / 0.002))]
+            ax[panel].plot(t, [0.004 * math.cos(omega_of[sigma] * x) for x in t], color="black", lw=0.8, ls="--",
+                           label="a cos ωt (W1)")
+    two_panels(fig, ax, ("t [s]", "mode amplitude a(t) [m]", f"capillary waves, σ = {g(max(omega_of))} (W3)"),
+               ("t [s]", "mode amplitude a(t) [m]", "the same at σ = 0 (gravity waves)"),
+               "validation_capillary_waves.png", "capillary waves")
+
 # --- fluid fraction, case by case -----------------------------------------------------------------------
 panels = [p for p in [("free fall (Newton, 10⁻⁶)", "t [s]", free_series, lambda r: r["particles"],
                        lambda r: num(r, "time"),

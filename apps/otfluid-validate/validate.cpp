@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "otfluid/error.hpp"
 #include "otfluid/files.hpp"
 #include "otfluid/format.hpp"
 
@@ -70,6 +71,36 @@ RunResult run_steps(const otfluid::Simulation& simulation, long steps,
     }
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
+}
+
+void ZeroCrossings::add(double t, double v) {
+    armed_ = armed_ || std::abs(v) > threshold_;
+    if (armed_ && (v > 0.0) != (previous_v_ > 0.0)) {
+        times_.push_back(previous_t_ + (t - previous_t_) * previous_v_ / (previous_v_ - v));
+        armed_ = false;
+    }
+    previous_t_ = t;
+    previous_v_ = v;
+}
+
+double ZeroCrossings::period() const {
+    if (times_.size() == 1) return 4.0 * (times_[0] - start_);
+    if (times_.size() < 2) return 0.0;
+    std::vector<double> index(times_.size());
+    for (std::size_t c = 0; c < index.size(); ++c) index[c] = static_cast<double>(c);
+    return 2.0 * linear_fit(index, times_).first;
+}
+
+otfluid::State damped_steps(otfluid::StepperDef def, otfluid::State state, double dt, long steps, double factor) {
+    def.dt = dt;
+    for (long k = 0; k < steps; ++k) {
+        otfluid::Stepper stepper(def, state);
+        if (const otfluid::StepReport report = stepper.step(); !report.ok())
+            throw otfluid::Error("relaxation: step " + std::to_string(k) + " failed: " + report.message);
+        state = stepper.state();
+        for (Vec2& v : state.velocities) v = factor * v;
+    }
+    return state;
 }
 
 otfluid::Simulation timed_simulation(const otfluid::SceneDef& scene, double& seconds) {

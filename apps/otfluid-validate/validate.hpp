@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -59,6 +60,10 @@ struct RunResult {
 RunResult run_steps(const otfluid::Simulation& simulation, long steps,
                     const std::function<bool(const otfluid::Stepper&)>& observe, bool keep_boundaries = false);
 
+// `steps` steps of `dt`, each followed by v ← factor v: a relaxation towards rest. The stepper is rebuilt
+// from the damped state each step (its constructor's solve starts from the converged weights).
+otfluid::State damped_steps(otfluid::StepperDef def, otfluid::State state, double dt, long steps, double factor);
+
 // Wall time of make_simulation, seconds.
 otfluid::Simulation timed_simulation(const otfluid::SceneDef& scene, double& seconds);
 
@@ -91,6 +96,23 @@ public:
 private:
     double previous_t_ = 0.0;
     double previous_z_ = 1.0;
+};
+
+// The zero crossings of an oscillation sampled step by step, for its period. A crossing counts once |v| has
+// been above a third of |v(0)| since the last one, so that a faster ripple about zero adds none.
+class ZeroCrossings {
+public:
+    ZeroCrossings(double t0, double v0) : start_(t0), threshold_(std::abs(v0) / 3.0), previous_t_(t0), previous_v_(v0) {}
+    void add(double t, double v);
+    std::size_t count() const { return times_.size(); }
+    // Crossings are half a period apart: twice the slope of a fit of their times to their index; one
+    // crossing: four times its time from the start (a quarter period); none: 0.
+    double period() const;
+
+private:
+    double start_, threshold_, previous_t_, previous_v_;
+    bool armed_ = true;
+    std::vector<double> times_;
 };
 
 // The ε of softness S for cell size h and density ρ under |g|: S = ε²ρ|g|/h.
@@ -133,6 +155,7 @@ void case_ghost_air(const CaseOptions& options);
 void case_archimedes(const CaseOptions& options);
 void case_sloshing(const CaseOptions& options);
 void case_surface_tension(const CaseOptions& options);
+void case_capillary_waves(const CaseOptions& options);
 // A lattice scene's particle count: `target` when its lattice fills the region, else the count the
 // scene's error suggests ("try N").
 long nearest_lattice_count(const std::function<std::string(long)>& scene_text, const std::string& name, long target);
