@@ -4,7 +4,8 @@
 //     pressure has two parts (C10): the capillary μ = ∂E/∂A (the areas' multiplier of (C6)), and the
 //     springs' p_ε of (S6), whose force on the upper half is 2R × the mean on the diameter (zero for a
 //     smooth surface). The case reports their sum over σ/R, each part, and the mean of p_ε over the inner
-//     cells with σ and at σ = 0 (the floor the free surface's disks leave, about Δp* of (A4)).
+//     cells with σ and at σ = 0 (the floor the free surface's disks leave, about Δp* of (A4)); averaged
+//     over 24 snapshots of the drop at rest along the mode-2 run, with their spread.
 //     Relaxation: a quench at a fifth of the step (the cloud of beads the layout starts as collapses),
 //     then a period of steps whose velocities are damped by γ = 2ω_2 after each (mode 2 critically damped:
 //     e^{−2π} of its amplitude is left).
@@ -12,7 +13,9 @@
 //     ω² = σk³/ρ) at ω dt ≤ 0.25: explicit steps of surface tension need dt ≲ sqrt(ρh³/σ) (C9).
 //   Mode n = 2: an area-keeping elliptical stretch x(1 + δ), y/(1 + δ) of the drop at rest oscillates with
 //     ω² = n(n² − 1)σ/(ρR³) = 6σ/(ρR³) (C8); the period from the zero crossings of the deformation
-//     Q = Σ m ((x − x̄)² − (y − ȳ)²), and the drift of the total energy (surface included) over the run.
+//     Q = Σ m ((x − x̄)² − (y − ȳ)²) less that of the drop at rest stepped beside (the motion the relaxation
+//     leaves is not small against the stretch's), and the drift of the total energy (surface included) over
+//     the run, against the total and against the mode's energy (the stretched drop's less the rest's).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -112,9 +115,13 @@ void case_surface_tension(const CaseOptions& options) {
         double tension;
         double periods;   // of the mode-2 run
     };
-    const std::vector<Run> runs = options.quick ? std::vector<Run>{{250, 0.02, 1.0, 1.0}}
-                                                : std::vector<Run>{{250, 0.02, 1.0, 10.0}, {500, 0.02, 1.0, 3.0},
-                                                                   {1000, 0.02, 1.0, 3.0}};
+    // Two series in N: ε = 0.04, whose surface cells' radius (r² = 2ε²σ/R, (C8)) is 1.4-2.9 cell sizes h,
+    // and ε = 0.02, where it is 0.7-1.4 h and the runs cross the arc energy's non-smooth events (C9).
+    // Ten periods at N = 250 for the energy's drift.
+    const std::vector<Run> runs = options.quick ? std::vector<Run>{{250, 0.04, 1.0, 1.0}}
+                                                : std::vector<Run>{{250, 0.04, 1.0, 10.0}, {500, 0.04, 1.0, 3.0},
+                                                                   {1000, 0.04, 1.0, 3.0}, {250, 0.02, 1.0, 3.0},
+                                                                   {500, 0.02, 1.0, 3.0}, {1000, 0.02, 1.0, 3.0}};
     Table summary({"particles", "epsilon", "sigma", "dt", "h_over_epsilon", "laplace_ratio", "laplace_spread", "capillary_ratio",
                    "cut_ratio", "interior_pressure", "pressure_floor", "length_ratio", "rest_kinetic_ratio", "periods", "period",
                    "period_exact", "period_error", "energy_drift", "mode_energy_drift", "seconds", "status"});

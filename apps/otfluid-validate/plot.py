@@ -296,6 +296,28 @@ if tension:
                      [[r["particles"], g(r["h_over_epsilon"]), g(r["dt"]), g(r["laplace_ratio"], 4),
                        g(r["length_ratio"], 4), g(r["periods"]), pct(r["period_error"]), g(r["energy_drift"]),
                        g(r.get("mode_energy_drift", "nan")), g(r["seconds"])] for r in tension]))
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
+    groups = defaultdict(list)
+    for r in tension_series:
+        groups[(int(r["particles"]), float(r["epsilon"]))].append(r)
+    period = num(tension[0], "period_exact")
+    for (n, eps), rows in sorted(groups.items()):
+        t0, q0 = num(rows[0], "time"), num(rows[0], "deformation")
+        ax[0].plot([(num(r, "time") - t0) / period for r in rows], [num(r, "deformation") / q0 for r in rows], lw=0.7,
+                   label=f"N={n}, ε={g(eps)}")
+    t = [i / 200 for i in range(int(200 * max(num(r, "periods") for r in tension)))]
+    ax[0].plot(t, [math.cos(2 * math.pi * x) for x in t], color="black", lw=0.8, ls="--", label="cos ω₂t (C8)")
+    ax[0].set_xlim(0, 3)
+    for eps in sorted({r["epsilon"] for r in tension}):
+        rows = [r for r in tension if r["epsilon"] == eps]
+        ax[1].plot([num(r, "particles") for r in rows], [num(r, "laplace_ratio") for r in rows], "o-", label=f"Laplace, ε={eps}")
+        ax[1].plot([num(r, "particles") for r in rows], [1 + num(r, "period_error") for r in rows], "s--",
+                   label=f"mode-2 period, ε={eps}")
+    ax[1].axhline(1.0, color="black", lw=0.8)
+    ax[1].set_xscale("log")
+    two_panels(fig, ax, ("t / T₂", "Q(t) / Q(0), less the drop at rest", "the n = 2 oscillation (C8)"),
+               ("N", "measured / theory", "Laplace's pressure and the mode-2 period"),
+               "validation_surface_tension.png", "surface tension")
 waves = read("capillary_waves.csv")
 waves_series = read("capillary_waves_series.csv")
 if waves:
