@@ -283,9 +283,11 @@ TEST_CASE("pressurised start: initial.pressure is checked, round-trips and is of
     // A field that changes volume has no pressure that keeps it incompressible: refused, naming the key.
     fails_with(drop + "[initial]\npressure = \"flow\"\n" + fluid + "velocity = [\"x\", \"y\"]\n",
                "fluid.0.velocity = [\"x\", \"y\"]: initial.pressure = \"flow\" needs a divergence-free velocity");
-    fails_with(drop + "[initial]\npressure = \"flow\"\n" + fluid +
+    // With obstacles only a fluid at rest (I7): a velocity is refused, naming both keys.
+    fails_with(drop + "[initial]\npressure = \"flow\"\n" + fluid + "velocity = [\"-y\", \"x\"]\n" +
                    "[[obstacle]]\nshape = \"rectangle\"\nmin = [0.5, 0.5]\nmax = [0.6, 0.6]\n",
-               "initial.pressure = \"flow\": the pressurised start cannot be combined with [[obstacle]]");
+               "initial.pressure = \"flow\": with [[obstacle]] the pressurised start holds a fluid at rest only, and "
+               "fluid.0.velocity is set");
     // Off, the key changes nothing: the same state bit for bit as a scene without it.
     const Simulation none = make_simulation(pressurised_drop("none"));
     SceneDef plain = pressurised_drop("none");
@@ -293,4 +295,35 @@ TEST_CASE("pressurised start: initial.pressure is checked, round-trips and is of
     const Simulation without = make_simulation(plain);
     CHECK(none.state.positions == without.state.positions);
     CHECK(none.state.weights == without.state.weights);
+}
+
+TEST_CASE("pressurised start: water at rest around a submerged block starts in its hydrostatic pressure", "[initial_state]") {
+    // Water 0.5 deep in the unit box around a block held under it (the Archimedes case, (V7)), relaxed. At
+    // zero pressure (`"none"`) no spring holds the water up and every particle starts falling at g; with
+    // `"flow"` the sites are settled to x = c − d, d = −ε²ρg (I7), and the first step barely moves them.
+    const auto scene_with = [](const std::string& pressure) {
+        const std::string rectangle = "{ shape = \"rectangle\", min = [";
+        return parse_scene("name = \"block\"\n[simulation]\nsoftness = 0.1\nrestitution = 0.0\n[initial]\npressure = \"" +
+                               pressure + "\"\nrelax_iterations = 30\n[[fluid]]\nparticles = 300\nregion = [" + rectangle +
+                               "0.0, 0.0], max = [1.0, 0.2] }, " + rectangle + "0.0, 0.2], max = [0.4, 0.3] }, " + rectangle +
+                               "0.6, 0.2], max = [1.0, 0.3] }, " + rectangle + "0.0, 0.3], max = [1.0, 0.5] }]\n" +
+                               "[[obstacle]]\nshape = \"rectangle\"\nmin = [0.4, 0.2]\nmax = [0.6, 0.3]\n",
+                           "block.toml");
+    };
+    const auto mean_speed_after_a_step = [](const SceneDef& scene) {
+        Simulation simulation = make_simulation(scene);
+        Stepper stepper(simulation.stepper, simulation.state);
+        REQUIRE(stepper.step().ok());
+        double sum = 0.0;
+        for (const Vec2 v : stepper.state().velocities) sum += norm(v);
+        const double fall = norm(scene.simulation.gravity) * scene.simulation.dt;
+        return sum / static_cast<double>(stepper.state().velocities.size()) / fall;
+    };
+    const SceneDef flow = scene_with("flow");
+    CHECK_THAT(to_toml(flow), Contains("pressure = \"flow\""));
+    const double at_rest = mean_speed_after_a_step(flow);
+    const double falling = mean_speed_after_a_step(scene_with("none"));
+    INFO("mean speed after one step over g dt: " << at_rest << " settled, " << falling << " at zero pressure");
+    CHECK(falling > 0.5);
+    CHECK(at_rest < 0.05);
 }

@@ -392,25 +392,28 @@ arch = read("archimedes.csv")
 arch_series = read("archimedes_series.csv")
 if arch:
     out.append("### Archimedes: a block held under water (V7)\n")
-    out.append(table(["N", "ε", "dt", "set-up s", "wall s", "mean F_x / ρgA", "mean F_y error", "spread of F_y / ρgA",
-                      "KE/PE at the end"],
-                     [[r["particles"], g(r["epsilon"]), g(r["dt"]), g(r["setup_seconds"]), g(r["seconds"]),
-                       pct(r["force_x_relative"]), pct(r["force_y_error"]), g(r["force_y_spread"]),
+    out.append(table(["start", "N", "ε", "dt", "set-up s", "wall s", "mean F_x / ρgA", "mean F_y error",
+                      "spread of F_y / ρgA", "KE/PE at the end"],
+                     [[r.get("start", "none"), r["particles"], g(r["epsilon"]), g(r["dt"]), g(r["setup_seconds"]),
+                       g(r["seconds"]), pct(r["force_x_relative"]), pct(r["force_y_error"]), g(r["force_y_spread"]),
                        g(r["kinetic_ratio"])] for r in arch]))
-    if len(arch) > 1:
-        out.append(f"\n|Mean force error| against N: order {order(arch, 'force_y_error'):.2f} in N.\n")
+    for start in sorted({r.get("start", "none") for r in arch}):
+        rows = [r for r in arch if r.get("start", "none") == start]
+        if len(rows) > 1:
+            out.append(f"\n|Mean force error| against N, start {start}: order {order(rows, 'force_y_error'):.2f} in N.\n")
     for r in arch:
-        speed.append(("archimedes", f"N={r['particles']}", num(r, "setup_seconds") + num(r, "seconds"),
+        speed.append(("archimedes", f"N={r['particles']} {r.get('start', 'none')}", num(r, "setup_seconds") + num(r, "seconds"),
                       max(abs(num(r, "force_y_error")), 1e-16)))
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
     groups = defaultdict(list)
     for r in arch_series:
-        groups[int(r["particles"])].append(r)
+        groups[(r.get("start", "none"), int(r["particles"]))].append(r)
     buoyancy = 9.81 * 0.02
-    for n, rows in sorted(groups.items()):
+    for (start, n), rows in sorted(groups.items()):
         t = [num(r, "time") for r in rows]
-        ax[0].plot(t, [num(r, "force_y") / buoyancy for r in rows], lw=0.6, label=f"N={n}")
-        ax[1].plot(t, [num(r, "force_x") / buoyancy for r in rows], lw=0.6, label=f"N={n}")
+        style = "-" if start == "flow" else ":"
+        ax[0].plot(t, [num(r, "force_y") / buoyancy for r in rows], lw=0.6, ls=style, label=f"N={n} {start}")
+        ax[1].plot(t, [num(r, "force_x") / buoyancy for r in rows], lw=0.6, ls=style, label=f"N={n} {start}")
     ax[0].axhline(1.0, color="black", lw=0.8, ls="--", label="ρgA")
     two_panels(fig, ax, ("t [s]", "F_y / ρgA", "Archimedes: the vertical force"),
                ("t [s]", "F_x / ρgA", "the horizontal force (0 at rest)"), "validation_archimedes.png", "Archimedes")

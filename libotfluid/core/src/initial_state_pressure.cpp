@@ -329,11 +329,44 @@ FlowPressure flow_pressure(const PowerDiagram& diagram, std::span<const Vec2> si
     return flow;
 }
 
+namespace {
+
+// (I7): a fluid at rest among obstacles. Its acceleration is 0 whatever the obstacles' shapes, so the springs
+// hold d_i = −ε² ρ_i g everywhere and no Poisson problem is needed (flow_pressure's has no obstacle faces):
+// the sites settle to x = c(x) − d by the iteration of (I6), in one pass since d does not depend on them.
+PressurisedStart start_at_rest_among_obstacles(std::vector<Vec2>& positions, std::vector<double>& weights,
+                                               std::span<const double> target_areas, std::span<const double> densities,
+                                               std::span<const VelocityGradient> gradients,
+                                               const PressurisedStartDef& def) {
+    const auto moving = [](const VelocityGradient& d) { return d.xx != 0.0 || d.xy != 0.0 || d.yx != 0.0 || d.yy != 0.0; };
+    if (std::any_of(gradients.begin(), gradients.end(), moving))
+        throw Error("pressurised start: with obstacles only a fluid at rest is supported (its velocity gradient is not 0)");
+    if (std::any_of(def.tensions.begin(), def.tensions.end(), [](double s) { return s > 0.0; }))
+        throw Error("pressurised start: surface tension with obstacles is not supported");
+    const double eps2 = def.epsilon * def.epsilon;
+    std::vector<Vec2> offsets(positions.size());
+    for (std::size_t i = 0; i < offsets.size(); ++i) offsets[i] = -(eps2 * densities[i]) * def.gravity;
+    const auto fixed_offsets = [&](const OtResult&, std::span<const Vec2>, std::span<Vec2> out) {
+        std::copy(offsets.begin(), offsets.end(), out.begin());
+        return true;
+    };
+    OtDef settle_def = def.ot;
+    settle_def.keep_boundaries = false;
+    PressurisedStart start;
+    // 10⁻⁶ h, as the passes of (I6) below.
+    start.settling = detail::settle_to_offsets(positions, weights, target_areas, settle_def, def.max_iterations,
+                                               fixed_offsets, 1e-6);
+    start.flow.accelerations.assign(positions.size(), Vec2{});
+    return start;
+}
+
+}  // namespace
+
 PressurisedStart pressurised_start(std::vector<Vec2>& positions, std::vector<double>& weights,
                                    std::span<const double> target_areas, std::span<const double> densities,
                                    std::span<const VelocityGradient> gradients, const PressurisedStartDef& def) {
-    if (!def.ot.obstacles.empty()) throw Error("pressurised start: obstacles are not supported");
     if (!(def.epsilon > 0.0) || !std::isfinite(def.epsilon)) throw Error("pressurised start: ε must be positive");
+    if (!def.ot.obstacles.empty()) return start_at_rest_among_obstacles(positions, weights, target_areas, densities, gradients, def);
     // The pressure and acceleration on the OT diagram at the current sites (boundaries kept for (I4)-(I5)).
     OtDef flow_def = def.ot;
     flow_def.keep_boundaries = true;

@@ -297,16 +297,22 @@ private:
         for (std::size_t f = 0; f < scene_.fluids.size() && !scene_.obstacles.empty(); ++f)
             if (scene_.fluids[f].layout == Layout::hydrostatic)
                 fail(dotted(fluid_key(f), "layout"), toml_value(scene_.fluids[f].layout),
-                     "the hydrostatic layout cannot be combined with [[obstacle]]; use \"relaxed\" or \"lattice\"");
+                     "the hydrostatic layout cannot be combined with [[obstacle]]; use \"relaxed\" or \"lattice\", "
+                     "with initial.pressure = \"flow\" to start the water at its hydrostatic rest");
     }
 
     // The pressurised start (docs/scenes.md, "Pressurised start") needs each fluid's velocity gradient, which
-    // only an expression gives, and cells without obstacles (its Poisson problem has no obstacle faces).
+    // only an expression gives; with obstacles a fluid at rest (its Poisson problem has no obstacle faces,
+    // and at rest none is needed: docs/math.md (I7)).
     void check_initial_pressure() const {
         if (scene_.initial.pressure == InitialPressure::none) return;
         const std::string value = toml_value(scene_.initial.pressure);
         if (!scene_.obstacles.empty())
-            fail("initial.pressure", value, "the pressurised start cannot be combined with [[obstacle]]; use \"none\"");
+            for (std::size_t f = 0; f < scene_.fluids.size(); ++f)
+                if (!(scene_.fluids[f].velocity == VelocityDef{}))
+                    fail("initial.pressure", value,
+                         "with [[obstacle]] the pressurised start holds a fluid at rest only, and " + fluid_key(f) +
+                             ".velocity is set: remove it, or use \"none\"");
         for (std::size_t f = 0; f < scene_.fluids.size(); ++f)
             if (scene_.fluids[f].layout == Layout::file && scene_.fluids[f].velocity == VelocityDef{})
                 fail("initial.pressure", value,
@@ -699,6 +705,7 @@ void pressurise_start(const SceneDef& scene, Simulation& simulation) {
     def.ot.box = simulation.stepper.box;
     def.ot.free_surface = simulation.stepper.free_surface;
     def.ot.solver = simulation.stepper.solver;
+    def.ot.obstacles = simulation.stepper.obstacles;
     def.epsilon = scene.simulation.epsilon;
     def.gravity = scene.simulation.gravity;
     if (has_surface_tension(simulation.stepper))

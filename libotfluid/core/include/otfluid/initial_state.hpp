@@ -200,7 +200,7 @@ FlowPressure flow_pressure(const PowerDiagram& diagram, std::span<const Vec2> si
 // are those where the springs, the offsets and the surface-tension force balance (D3): the residual is then
 // max |c − x − d + ε² f/λ| / h.
 struct PressurisedStartDef {
-    OtDef ot;                  // box, free surface, solver (no obstacles)
+    OtDef ot;                  // box, free surface, solver, obstacles (then the fluid must be at rest: (I7))
     double epsilon = 0.01;
     Vec2 gravity{0.0, -9.81};
     int max_iterations = 200;
@@ -212,7 +212,7 @@ struct PressurisedStartDef {
 };
 struct PressurisedStart {
     StackSettling settling;            // iterations (both passes), residual max |c − x − d| / h, warning
-    FlowPressure flow;                 // at the final sites
+    FlowPressure flow;                 // at the final sites (with obstacles: a = 0, the pressure not computed)
 };
 // From `positions` and the warm start `weights` (empty for none), both replaced by the final iterate;
 // densities and gradients per particle (the gradients at the given positions).
