@@ -22,6 +22,7 @@ DiagramDef OtProblem::diagram_def() const {
     d.keep_boundaries = def->keep_boundaries;
     d.edge_midpoints = def->edge_midpoints;
     d.obstacles = def->obstacles;
+    d.update_in_place = def->update_diagrams;
     if (def->free_surface) d.air_weight = 0.0;
     return d;
 }
@@ -161,6 +162,8 @@ OtSolver::OtSolver() : workspace_(std::make_unique<Workspace>()) {}
 OtSolver::~OtSolver() = default;
 OtSolver::OtSolver(OtSolver&&) noexcept = default;
 OtSolver& OtSolver::operator=(OtSolver&&) noexcept = default;
+
+DiagramBuildCounts OtSolver::diagram_counts() const { return workspace_->diagrams.counts(); }
 
 OtResult OtSolver::solve(std::span<const Vec2> sites, std::span<const double> target_areas, const OtDef& def,
                          std::span<const double> initial_weights) {

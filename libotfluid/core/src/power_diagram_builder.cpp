@@ -32,6 +32,8 @@ void PowerDiagramBuilder::reset(std::span<const Vec2> sites, const DiagramDef& d
     if (def.backend == DiagramBackend::cgal && !sites.empty()) impl_->cgal.reset(sites, def);
 }
 
+DiagramBuildCounts PowerDiagramBuilder::counts() const { return impl_->cgal.counts(); }
+
 void PowerDiagramBuilder::build(std::span<const double> weights, PowerDiagram& out) {
     const std::span<const Vec2> sites = impl_->sites;
     if (weights.size() != sites.size())

@@ -1,7 +1,8 @@
 // Internal: the power diagrams of one set of sites under changing weights, as an OT solve builds them
 // (dozens of times, the sites fixed). What depends only on the sites and the box is done once, in reset():
 // their validation and, for CGAL, the spatial order of insertion; build() reuses the memory of the last
-// diagram. Each diagram is bitwise the one compute_power_diagram gives for the same input.
+// diagram and, for CGAL, updates its triangulation when only the weights changed (a reset to the same
+// sites keeps it too). Each diagram is bitwise the one compute_power_diagram gives for the same input.
 // docs/design.md, "Power diagrams".
 #pragma once
 
@@ -25,6 +26,7 @@ public:
     // The diagram at `weights` (one per site) into `out`, whose memory is reused; throws otfluid::Error on
     // a weight that is not finite.
     void build(std::span<const double> weights, PowerDiagram& out);
+    DiagramBuildCounts counts() const;
 
 private:
     struct Impl;
@@ -42,6 +44,7 @@ public:
     // Sites and definition already validated.
     void reset(std::span<const Vec2> sites, const DiagramDef& def);
     void build(std::span<const double> weights, PowerDiagram& out);
+    DiagramBuildCounts counts() const;
 
 private:
     struct Impl;

@@ -2,7 +2,13 @@
 // unit that includes CGAL (and where its GPL licence enters otfluid).
 //
 // The sites are sorted spatially once (CGAL's spatial_sort, the order its own range insertion uses) and
-// inserted in that order with hints, each diagram into a fresh triangulation. One pass over its edges, in
+// inserted in that order with hints into a fresh triangulation. The triangulation is kept: the next diagram
+// of the same sites (the next Newton iterate, a line-search trial, the next solve at unmoved sites) only
+// changes the weights, which move the lifted points vertically, and is made by flips from the last one
+// (update_weights below, docs/design.md "Power diagrams"); whenever that cannot be trusted, a fresh
+// insertion again. Both give the one regular triangulation of the symbolically perturbed points that
+// CGAL's insertion defines, and the cells below depend on the triangulation alone, not on its memory
+// order: an updated diagram is bitwise a rebuilt one. One pass over its edges, in
 // memory order, lists each vertex's neighbours; everything after that works on arrays in insertion order,
 // where neighbouring cells are near each other in memory (walking the triangulation around each vertex
 // instead made the cells cost more than the insertion, in cache misses). Each cell is then built from its
@@ -27,6 +33,9 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <chrono>
+#include <cstdint>
 #include <limits>
 #include <numeric>
 #include <utility>
@@ -92,20 +101,49 @@ struct CgalDiagramBuilder::Impl {
     std::vector<Vec2> shared_midpoint;   // aligned with links: the shared edge's midpoint (DiagramDef::edge_midpoints)
     std::vector<std::array<int, 3>> faces;  // vertex ranks counter-clockwise, infinite_vertex for the infinite one
     std::vector<int> fill;
+    // The last diagram's triangulation, its vertices by rank, and whether update_weights may start from it:
+    // of dimension 2, every site a vertex (no hidden site, no dropped duplicate), the points those of
+    // `points`. Hidden sites are excluded because CGAL keeps them in lists per face that flips would leave
+    // stale.
+    RegularTriangulation triangulation;
+    std::vector<VertexHandle> vertex_of_rank;
+    bool triangulation_reusable = false;
+    std::vector<std::pair<VertexHandle, VertexHandle>> unchecked;  // update_weights' stack of edges
+    DiagramBuildCounts counts;
 
     void reset(std::span<const Vec2> s, const DiagramDef& d);
     void build(std::span<const double> weights, PowerDiagram& out);
+    void rebuild();
+    bool update_weights();
+    bool same_sites(std::span<const Vec2> s) const;
     void list_links(const RegularTriangulation& triangulation);
     Vec2 circumcentre(int a, int b, int c) const;
     bool dual_polygon(int r, LabelledPolygon& polygon) const;
     void cell_of(int r, Cell& cell, Vec2* obstacle_terms, LabelledPolygon& polygon, LabelledPolygon& scratch);
 };
 
+// Whether `s` holds, bit for bit, the sites of the last reset (then the spatial order and the
+// triangulation stay; -0.0 and 0.0 differ here, as they may in the circumcentres' last bits).
+bool CgalDiagramBuilder::Impl::same_sites(std::span<const Vec2> s) const {
+    if (s.size() != ranked_site.size() || s.empty()) return false;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        const Vec2 old = ranked_site[static_cast<std::size_t>(rank[i])];
+        if (std::bit_cast<std::uint64_t>(old.x) != std::bit_cast<std::uint64_t>(s[i].x) ||
+            std::bit_cast<std::uint64_t>(old.y) != std::bit_cast<std::uint64_t>(s[i].y))
+            return false;
+    }
+    return true;
+}
+
 void CgalDiagramBuilder::Impl::reset(std::span<const Vec2> s, const DiagramDef& d) {
+    const bool unmoved = d.update_in_place && same_sites(s);
     sites = s;
     def = d;
     const Vec2 grow{def.box.width(), def.box.height()};
     near_box = Box{def.box.min - grow, def.box.max + grow};
+    // The order and the points depend on the sites alone, the triangulation on them and the weights.
+    if (unmoved) return;
+    triangulation_reusable = false;
     const std::size_t n = sites.size();
     // The order CGAL's range insertion with info uses (Regular_triangulation_2::insert_with_info sorts the
     // indices with the same comparisons): the triangulations are those of the one-shot range insertion,
@@ -260,22 +298,103 @@ void CgalDiagramBuilder::Impl::cell_of(int r, Cell& cell, Vec2* obstacle_terms, 
     finish_cell(polygon, site, weight, def.air_weight, def.keep_boundaries, cell, shared, def.obstacles, obstacle_terms);
 }
 
+// The regular triangulation at ranked_weight from scratch: as Regular_triangulation_2::insert_with_info
+// does it, in the order sorted once.
+void CgalDiagramBuilder::Impl::rebuild() {
+    ++counts.rebuilds;
+    triangulation.clear();
+    vertex_of_rank.assign(order.size(), VertexHandle());
+    FaceHandle hint;
+    for (std::size_t r = 0; r < order.size(); ++r) {
+        const VertexHandle v = triangulation.insert(WeightedPoint(points[r], ranked_weight[r]), hint);
+        if (v != VertexHandle()) {
+            v->info() = static_cast<int>(r);
+            hint = v->face();
+        }
+    }
+    for (auto v = triangulation.finite_vertices_begin(); v != triangulation.finite_vertices_end(); ++v)
+        vertex_of_rank[static_cast<std::size_t>(v->info())] = v;
+    triangulation_reusable = triangulation.dimension() == 2 && triangulation.number_of_hidden_vertices() == 0 &&
+                             triangulation.number_of_vertices() == order.size();
+}
+
+// The last triangulation brought to ranked_weight by flips (Lawson's algorithm on the lifted points): the
+// vertices take their new weights, every finite edge whose quadrilateral's fourth point is in conflict
+// with the face on its other side (CGAL's power test, symbolically perturbed as its insertion does it) is
+// flipped, and the four outer edges of each flip are tested again. A triangulation where no edge is in
+// conflict is locally, hence globally, the lower hull of the lifted points: the regular triangulation,
+// unique under the perturbation, so the one a fresh insertion gives. The hull does not move (the points
+// do not). False, leaving the triangulation unusable, when an edge in conflict cannot be flipped (its
+// quadrilateral is not strictly convex: a site would have to become hidden, or the flips would pass through
+// one) or after more flips than a fresh insertion would be worth.
+bool CgalDiagramBuilder::Impl::update_weights() {
+    triangulation_reusable = false;
+    for (std::size_t r = 0; r < vertex_of_rank.size(); ++r)
+        vertex_of_rank[r]->set_point(WeightedPoint(points[r], ranked_weight[r]));
+    const auto in_conflict = [&](FaceHandle f, int i) {
+        const VertexHandle opposite = f->neighbor(i)->vertex(triangulation.mirror_index(f, i));
+        return triangulation.power_test(f, opposite->point(), true) == CGAL::ON_POSITIVE_SIDE;
+    };
+    // Every edge between two finite faces once, from the face on the left of its lower-ranked end to its
+    // higher-ranked one.
+    unchecked.clear();
+    for (auto f = triangulation.finite_faces_begin(); f != triangulation.finite_faces_end(); ++f) {
+        for (int i = 0; i < 3; ++i) {
+            const VertexHandle from = f->vertex(RegularTriangulation::ccw(i));
+            const VertexHandle to = f->vertex(RegularTriangulation::cw(i));
+            if (from->info() > to->info() || triangulation.is_infinite(f->neighbor(i))) continue;
+            if (in_conflict(f, i)) unchecked.emplace_back(from, to);
+        }
+    }
+    // Flipping a few per cent of the edges costs less than inserting every point; beyond that, insert.
+    const long most_flips = static_cast<long>(order.size()) / 2;
+    long flips = 0;
+    while (!unchecked.empty()) {
+        const auto [u, v] = unchecked.back();
+        unchecked.pop_back();
+        FaceHandle f;
+        int i = 0;
+        if (!triangulation.is_edge(u, v, f, i)) continue;  // flipped away since it was queued
+        if (triangulation.is_infinite(f)) {
+            const FaceHandle other = f->neighbor(i);
+            i = triangulation.mirror_index(f, i);
+            f = other;
+        }
+        if (triangulation.is_infinite(f->neighbor(i)) || !in_conflict(f, i)) continue;  // a hull edge stays
+        // f = (a, b, c) counter-clockwise, the edge b c, d across it: the flip makes (a, b, d) and (a, d, c).
+        const VertexHandle a = f->vertex(i);
+        const VertexHandle b = f->vertex(RegularTriangulation::ccw(i));
+        const VertexHandle c = f->vertex(RegularTriangulation::cw(i));
+        const VertexHandle d = f->neighbor(i)->vertex(triangulation.mirror_index(f, i));
+        if (triangulation.orientation(a->point(), b->point(), d->point()) != CGAL::LEFT_TURN ||
+            triangulation.orientation(a->point(), d->point(), c->point()) != CGAL::LEFT_TURN)
+            return false;
+        if (++flips > most_flips) return false;
+        triangulation.tds().flip(f, i);
+        unchecked.emplace_back(a, b);
+        unchecked.emplace_back(b, d);
+        unchecked.emplace_back(d, c);
+        unchecked.emplace_back(c, a);
+    }
+    counts.flips += flips;
+    triangulation_reusable = true;
+    return true;
+}
+
 void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagram& out) {
     const int n = static_cast<int>(sites.size());
     ranked_weight.resize(sites.size());
     for (std::size_t r = 0; r < sites.size(); ++r) ranked_weight[r] = weights[order[r]];
-    RegularTriangulation triangulation;
-    {
-        // As Regular_triangulation_2::insert_with_info does it, in the order sorted once.
-        FaceHandle hint;
-        for (std::size_t r = 0; r < order.size(); ++r) {
-            const VertexHandle v = triangulation.insert(WeightedPoint(points[r], ranked_weight[r]), hint);
-            if (v != VertexHandle()) {
-                v->info() = static_cast<int>(r);
-                hint = v->face();
-            }
-        }
+    const auto start = std::chrono::steady_clock::now();
+    if (!(def.update_in_place && triangulation_reusable)) {
+        rebuild();
+    } else if (update_weights()) {
+        ++counts.updates;
+    } else {
+        ++counts.fallbacks;
+        rebuild();
     }
+    counts.triangulation_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     // Sites with no vertex (hidden, or an exact duplicate CGAL dropped) keep an empty cell.
     visible.assign(sites.size(), 0);
     for (auto v = triangulation.finite_vertices_begin(); v != triangulation.finite_vertices_end(); ++v)
@@ -331,6 +450,7 @@ CgalDiagramBuilder::CgalDiagramBuilder(CgalDiagramBuilder&&) noexcept = default;
 CgalDiagramBuilder& CgalDiagramBuilder::operator=(CgalDiagramBuilder&&) noexcept = default;
 void CgalDiagramBuilder::reset(std::span<const Vec2> sites, const DiagramDef& def) { impl_->reset(sites, def); }
 void CgalDiagramBuilder::build(std::span<const double> weights, PowerDiagram& out) { impl_->build(weights, out); }
+DiagramBuildCounts CgalDiagramBuilder::counts() const { return impl_->counts; }
 
 PowerDiagram compute_power_diagram_cgal(std::span<const Vec2> sites, std::span<const double> weights,
                                         const DiagramDef& def) {

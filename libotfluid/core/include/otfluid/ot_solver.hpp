@@ -113,6 +113,8 @@ struct OtDef {
                                           // after moves that would hide cells
     std::vector<Obstacle> obstacles;      // the fluid domain is the box minus these (otfluid/obstacles.hpp)
     SolverDef solver;
+    bool update_diagrams = true;          // DiagramDef::update_in_place for the solve's diagrams (same results;
+                                          // false for cross-checks and benchmarks)
 };
 
 // Where a solve's time went, in milliseconds. The phases do not overlap and sum to total_ms up to the
@@ -210,6 +212,9 @@ public:
     std::vector<double> solve_area_jacobian(const OtResult& at, std::span<const Vec2> sites,
                                             std::span<const double> rhs, std::span<const double> target_areas,
                                             const OtDef& def, OtProfile* profile = nullptr);
+
+    // How the diagrams of this solver's solves were made so far (fresh or updated, with CGAL).
+    DiagramBuildCounts diagram_counts() const;
 
 private:
     struct Workspace;

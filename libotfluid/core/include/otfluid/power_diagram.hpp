@@ -61,6 +61,8 @@ struct DiagramDef {
     bool keep_boundaries = true;          // false: skip storing boundaries (the solver's inner loop)
     bool edge_midpoints = false;          // fill PowerDiagram::edge_midpoints (the weight predictor needs them)
     std::vector<Obstacle> obstacles;      // cells are clipped to the box minus these (docs/math.md, (O1)-(O3))
+    bool update_in_place = true;          // CGAL: the next diagram of the same sites by flips from the last
+                                          // triangulation (bitwise the same cells); false: always a fresh one
 };
 
 struct PowerDiagram {
@@ -74,6 +76,18 @@ struct PowerDiagram {
 
     double fluid_area() const;            // Σ |C_i|, summed in index order
     double air_area() const { return box_area - fluid_area(); }
+};
+
+// How a series of diagrams of the CGAL backend was made (OtSolver::diagram_counts): fresh insertions,
+// updates of the last triangulation by flips (DiagramDef::update_in_place), updates given up for a fresh
+// insertion (counted in rebuilds too), the flips of the updates kept, and the time spent making
+// triangulations (insertions and updates, failed ones included), the rest of a diagram being its cells.
+struct DiagramBuildCounts {
+    long rebuilds = 0;
+    long updates = 0;
+    long fallbacks = 0;
+    long flips = 0;
+    double triangulation_ms = 0.0;
 };
 
 // Builds the diagram. `weights` has one entry per site. Throws otfluid::Error on non-finite input,
