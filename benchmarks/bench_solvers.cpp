@@ -340,6 +340,7 @@ struct GoalOptions {
     std::string split;          // CSV: where the solve's time went (OtResult::profile), per phase
     std::string write_sites;    // CSV x,y of the problem's sites (shortest round-trip numbers), then exit
     std::string history;        // CSV: the error after each accepted step and its α, of the last solve
+    bool no_diagram_update = false;  // OtDef::update_diagrams off: every diagram a fresh insertion
 };
 
 Problem make_goal_problem(const GoalOptions& o) {
@@ -393,11 +394,16 @@ int run_goal(const GoalOptions& o) {
             OtDef def = make_def(OtMethod::newton, p.free_surface, tolerance, o.max_evaluations);
             def.solver.linear_solver = parse_name<NewtonLinearSolver>(o.linear_solver);
             def.solver.line_search = parse_name<NewtonLineSearch>(o.line_search);
-            const OtResult r = solve_ot(p.sites, p.targets, def, balls);
+            def.update_diagrams = !o.no_diagram_update;
+            OtSolver solver;   // a fresh one per solve: a cold solve keeps no triangulation from the last
+            const OtResult r = solver.solve(p.sites, p.targets, def, balls);
+            const DiagramBuildCounts counts = solver.diagram_counts();
             std::cerr << "goal " << o.problem << " N=" << o.n << " " << o.linear_solver << " " << o.line_search << " "
                       << o.start << " tol " << number(tolerance) << ": " << to_string(r.status) << ", " << r.evaluations
                       << " evaluations, " << number(seconds_of(r)) << " s, peak " << number(peak_rss_mib()) << " MiB"
-                      << (r.reason.empty() ? "" : " (" + r.reason + ")") << "\n";
+                      << (r.reason.empty() ? "" : " (" + r.reason + ")") << "; diagrams: " << counts.rebuilds << " inserted, "
+                      << counts.updates << " updated (" << counts.flips << " flips), " << counts.fallbacks << " updates given up, "
+                      << number(counts.triangulation_ms) << " ms in triangulations\n";
             out.row({std::to_string(o.n), o.problem, o.linear_solver, o.line_search, o.start, number(tolerance), std::to_string(k),
                      std::string(to_string(r.status)), csv_text(r.reason), std::to_string(r.evaluations),
                      std::to_string(r.newton_steps), std::to_string(r.profile.rejected_steps), number(seconds_of(r)),
@@ -633,6 +639,7 @@ int main(int argc, char** argv) {
     g->add_option("--split", goal.split, "CSV to append the last solve's time per phase to (OtResult::profile)");
     g->add_option("--write-sites", goal.write_sites, "write the problem's sites as CSV x,y to this file and exit");
     g->add_option("--history", goal.history, "CSV to append the last solve's errors and step sizes to");
+    g->add_flag("--no-diagram-update", goal.no_diagram_update, "every diagram a fresh insertion (OtDef::update_diagrams off)");
 
     SimulationOptions sim;
     CLI::App* s = app.add_subcommand("simulation", "warm-started solves of a preset stepped with the Stepper");

@@ -81,6 +81,17 @@ bool all_collinear(const std::vector<std::pair<Kernel::Point_2, std::size_t>>& p
     return std::all_of(distinct + 1, points.end(), [&](const auto& p) { return CGAL::collinear(a, b, p.first); });
 }
 
+// A regular triangulation kept for the next diagram, its vertices by rank, the weights (by rank) it is
+// regular for, and whether update_weights may start from it: of dimension 2 with every site a vertex (no
+// hidden site, no dropped duplicate). Hidden sites are excluded because CGAL keeps them in lists per face
+// that flips would leave stale.
+struct KeptTriangulation {
+    RegularTriangulation triangulation;
+    std::vector<VertexHandle> vertex_of_rank;
+    std::vector<double> weight_of_rank;
+    bool reusable = false;
+};
+
 }  // namespace
 
 struct CgalDiagramBuilder::Impl {
@@ -101,20 +112,22 @@ struct CgalDiagramBuilder::Impl {
     std::vector<Vec2> shared_midpoint;   // aligned with links: the shared edge's midpoint (DiagramDef::edge_midpoints)
     std::vector<std::array<int, 3>> faces;  // vertex ranks counter-clockwise, infinite_vertex for the infinite one
     std::vector<int> fill;
-    // The last diagram's triangulation, its vertices by rank, and whether update_weights may start from it:
-    // of dimension 2, every site a vertex (no hidden site, no dropped duplicate), the points those of
-    // `points`. Hidden sites are excluded because CGAL keeps them in lists per face that flips would leave
-    // stale.
-    RegularTriangulation triangulation;
-    std::vector<VertexHandle> vertex_of_rank;
-    bool triangulation_reusable = false;
+    // Up to two triangulations of `points`: `base` (-1: none) is the one the next diagram is updated from,
+    // `shown` the one the last diagram's cells came from. The second is only built when an update is given
+    // up (a line-search trial that hides a site): that diagram is inserted afresh into it while the base,
+    // its flips undone, stays for the next trial.
+    KeptTriangulation kept[2];
+    int base = -1;
+    int shown = 0;
     std::vector<std::pair<VertexHandle, VertexHandle>> unchecked;  // update_weights' stack of edges
+    std::vector<std::pair<VertexHandle, VertexHandle>> flipped;    // its flips, as the edges they made
     DiagramBuildCounts counts;
 
     void reset(std::span<const Vec2> s, const DiagramDef& d);
     void build(std::span<const double> weights, PowerDiagram& out);
-    void rebuild();
-    bool update_weights();
+    void rebuild(KeptTriangulation& kept);
+    bool update_weights(KeptTriangulation& kept);
+    void undo_flips(KeptTriangulation& kept);
     bool same_sites(std::span<const Vec2> s) const;
     void list_links(const RegularTriangulation& triangulation);
     Vec2 circumcentre(int a, int b, int c) const;
@@ -143,7 +156,7 @@ void CgalDiagramBuilder::Impl::reset(std::span<const Vec2> s, const DiagramDef& 
     near_box = Box{def.box.min - grow, def.box.max + grow};
     // The order and the points depend on the sites alone, the triangulation on them and the weights.
     if (unmoved) return;
-    triangulation_reusable = false;
+    base = -1;
     const std::size_t n = sites.size();
     // The order CGAL's range insertion with info uses (Regular_triangulation_2::insert_with_info sorts the
     // indices with the same comparisons): the triangulations are those of the one-shot range insertion,
@@ -300,10 +313,11 @@ void CgalDiagramBuilder::Impl::cell_of(int r, Cell& cell, Vec2* obstacle_terms, 
 
 // The regular triangulation at ranked_weight from scratch: as Regular_triangulation_2::insert_with_info
 // does it, in the order sorted once.
-void CgalDiagramBuilder::Impl::rebuild() {
+void CgalDiagramBuilder::Impl::rebuild(KeptTriangulation& kept) {
     ++counts.rebuilds;
+    RegularTriangulation& triangulation = kept.triangulation;
     triangulation.clear();
-    vertex_of_rank.assign(order.size(), VertexHandle());
+    kept.vertex_of_rank.assign(order.size(), VertexHandle());
     FaceHandle hint;
     for (std::size_t r = 0; r < order.size(); ++r) {
         const VertexHandle v = triangulation.insert(WeightedPoint(points[r], ranked_weight[r]), hint);
@@ -313,24 +327,25 @@ void CgalDiagramBuilder::Impl::rebuild() {
         }
     }
     for (auto v = triangulation.finite_vertices_begin(); v != triangulation.finite_vertices_end(); ++v)
-        vertex_of_rank[static_cast<std::size_t>(v->info())] = v;
-    triangulation_reusable = triangulation.dimension() == 2 && triangulation.number_of_hidden_vertices() == 0 &&
-                             triangulation.number_of_vertices() == order.size();
+        kept.vertex_of_rank[static_cast<std::size_t>(v->info())] = v;
+    kept.weight_of_rank = ranked_weight;
+    kept.reusable = triangulation.dimension() == 2 && triangulation.number_of_hidden_vertices() == 0 &&
+                    triangulation.number_of_vertices() == order.size();
 }
 
-// The last triangulation brought to ranked_weight by flips (Lawson's algorithm on the lifted points): the
+// A kept triangulation brought to ranked_weight by flips (Lawson's algorithm on the lifted points): the
 // vertices take their new weights, every finite edge whose quadrilateral's fourth point is in conflict
 // with the face on its other side (CGAL's power test, symbolically perturbed as its insertion does it) is
 // flipped, and the four outer edges of each flip are tested again. A triangulation where no edge is in
 // conflict is locally, hence globally, the lower hull of the lifted points: the regular triangulation,
 // unique under the perturbation, so the one a fresh insertion gives. The hull does not move (the points
-// do not). False, leaving the triangulation unusable, when an edge in conflict cannot be flipped (its
-// quadrilateral is not strictly convex: a site would have to become hidden, or the flips would pass through
-// one) or after more flips than a fresh insertion would be worth.
-bool CgalDiagramBuilder::Impl::update_weights() {
-    triangulation_reusable = false;
-    for (std::size_t r = 0; r < vertex_of_rank.size(); ++r)
-        vertex_of_rank[r]->set_point(WeightedPoint(points[r], ranked_weight[r]));
+// do not). False, with the flips undone, when an edge in conflict cannot be flipped (its quadrilateral is
+// not strictly convex: a site would have to become hidden, or the flips would pass through one) or after
+// more flips than a fresh insertion would be worth.
+bool CgalDiagramBuilder::Impl::update_weights(KeptTriangulation& kept) {
+    RegularTriangulation& triangulation = kept.triangulation;
+    for (std::size_t r = 0; r < kept.vertex_of_rank.size(); ++r)
+        kept.vertex_of_rank[r]->set_point(WeightedPoint(points[r], ranked_weight[r]));
     const auto in_conflict = [&](FaceHandle f, int i) {
         const VertexHandle opposite = f->neighbor(i)->vertex(triangulation.mirror_index(f, i));
         return triangulation.power_test(f, opposite->point(), true) == CGAL::ON_POSITIVE_SIDE;
@@ -338,6 +353,7 @@ bool CgalDiagramBuilder::Impl::update_weights() {
     // Every edge between two finite faces once, from the face on the left of its lower-ranked end to its
     // higher-ranked one.
     unchecked.clear();
+    flipped.clear();
     for (auto f = triangulation.finite_faces_begin(); f != triangulation.finite_faces_end(); ++f) {
         for (int i = 0; i < 3; ++i) {
             const VertexHandle from = f->vertex(RegularTriangulation::ccw(i));
@@ -347,8 +363,7 @@ bool CgalDiagramBuilder::Impl::update_weights() {
         }
     }
     // Flipping a few per cent of the edges costs less than inserting every point; beyond that, insert.
-    const long most_flips = static_cast<long>(order.size()) / 2;
-    long flips = 0;
+    const std::size_t most_flips = order.size() / 2;
     while (!unchecked.empty()) {
         const auto [u, v] = unchecked.back();
         unchecked.pop_back();
@@ -367,18 +382,36 @@ bool CgalDiagramBuilder::Impl::update_weights() {
         const VertexHandle c = f->vertex(RegularTriangulation::cw(i));
         const VertexHandle d = f->neighbor(i)->vertex(triangulation.mirror_index(f, i));
         if (triangulation.orientation(a->point(), b->point(), d->point()) != CGAL::LEFT_TURN ||
-            triangulation.orientation(a->point(), d->point(), c->point()) != CGAL::LEFT_TURN)
+            triangulation.orientation(a->point(), d->point(), c->point()) != CGAL::LEFT_TURN ||
+            flipped.size() == most_flips) {
+            undo_flips(kept);
             return false;
-        if (++flips > most_flips) return false;
+        }
         triangulation.tds().flip(f, i);
+        flipped.emplace_back(a, d);
         unchecked.emplace_back(a, b);
         unchecked.emplace_back(b, d);
         unchecked.emplace_back(d, c);
         unchecked.emplace_back(c, a);
     }
-    counts.flips += flips;
-    triangulation_reusable = true;
+    counts.flips += static_cast<long>(flipped.size());
+    kept.weight_of_rank = ranked_weight;
     return true;
+}
+
+// Back to the triangulation and the weights update_weights started from: its flips flipped back, last
+// first (each undone flip's quadrilateral is the convex one it was made in).
+void CgalDiagramBuilder::Impl::undo_flips(KeptTriangulation& kept) {
+    RegularTriangulation& triangulation = kept.triangulation;
+    for (auto edge = flipped.rbegin(); edge != flipped.rend(); ++edge) {
+        FaceHandle f;
+        int i = 0;
+        [[maybe_unused]] const bool found = triangulation.is_edge(edge->first, edge->second, f, i);
+        CGAL_assertion(found);
+        triangulation.tds().flip(f, i);
+    }
+    for (std::size_t r = 0; r < kept.vertex_of_rank.size(); ++r)
+        kept.vertex_of_rank[r]->set_point(WeightedPoint(points[r], kept.weight_of_rank[r]));
 }
 
 void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagram& out) {
@@ -386,15 +419,22 @@ void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagr
     ranked_weight.resize(sites.size());
     for (std::size_t r = 0; r < sites.size(); ++r) ranked_weight[r] = weights[order[r]];
     const auto start = std::chrono::steady_clock::now();
-    if (!(def.update_in_place && triangulation_reusable)) {
-        rebuild();
-    } else if (update_weights()) {
+    if (!def.update_in_place || base < 0) {
+        rebuild(kept[0]);
+        shown = 0;
+        base = def.update_in_place && kept[0].reusable ? 0 : -1;
+    } else if (update_weights(kept[base])) {
         ++counts.updates;
+        shown = base;
     } else {
+        // The base stays, at its own weights, for the next diagram; this one is inserted into the other.
         ++counts.fallbacks;
-        rebuild();
+        shown = 1 - base;
+        rebuild(kept[shown]);
+        if (kept[shown].reusable) base = shown;
     }
     counts.triangulation_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    const RegularTriangulation& triangulation = kept[shown].triangulation;
     // Sites with no vertex (hidden, or an exact duplicate CGAL dropped) keep an empty cell.
     visible.assign(sites.size(), 0);
     for (auto v = triangulation.finite_vertices_begin(); v != triangulation.finite_vertices_end(); ++v)
