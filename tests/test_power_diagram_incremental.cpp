@@ -258,7 +258,7 @@ TEST_CASE("weight updates: large changes, many flips, and the same result on 1 a
     CHECK(counts[0].flips + counts[0].fallbacks * n > static_cast<long>(n) / 20);  // many flips, or more than an update is worth
 }
 
-TEST_CASE("weight updates: a reset to the same sites keeps the triangulation, moved sites do not", "[diagram][update]") {
+TEST_CASE("weight updates: a reset to the same or moved sites keeps the triangulation, other sites do not", "[diagram][update]") {
     const std::size_t n = 500;
     const auto sites = otfluid::test::random_sites(n, 21);
     const auto weights = solved_weights(sites, 1.0);
@@ -273,16 +273,56 @@ TEST_CASE("weight updates: a reset to the same sites keeps the triangulation, mo
     CHECK(builder.counts().updates == 1);
     auto moved = sites;
     moved[3].x += 1e-9;
-    builder.reset(moved, DiagramDef{});
+    builder.reset(moved, DiagramDef{});   // followed, as a time step
     builder.build(weights, out);
-    CHECK(builder.counts().rebuilds == 2);
+    CHECK(builder.counts().rebuilds == 1);
+    CHECK(builder.counts().updates == 2);
     CHECK(first_difference(out, otfluid::compute_power_diagram(moved, weights, DiagramDef{})).empty());
+    moved.pop_back();                     // one site fewer: inserted afresh
+    builder.reset(moved, DiagramDef{});
+    builder.build(std::vector<double>(weights.begin(), weights.end() - 1), out);
+    CHECK(builder.counts().rebuilds == 2);
     DiagramDef off;
     off.update_in_place = false;
     builder.reset(moved, off);
-    builder.build(perturbed(weights, 1e-3, 24), out);
+    builder.build(perturbed(std::vector<double>(weights.begin(), weights.end() - 1), 1e-3, 24), out);
     CHECK(builder.counts().rebuilds == 3);
-    CHECK(builder.counts().updates == 1);
+    CHECK(builder.counts().updates == 2);
+}
+
+TEST_CASE("moved sites: the last triangulation follows its sites, taking out and putting back where they fold it", "[diagram][update]") {
+    // Time steps: every site moves, then the weights change twice; each diagram bitwise a fresh one. Small
+    // moves are followed (updates, a few sites taken out and inserted again); a large one gives up.
+    const std::size_t k = 40;
+    for (const bool air : {false, true}) {
+        DYNAMIC_SECTION((air ? "with air" : "without air")) {
+            auto sites = otfluid::test::jittered_grid(k, 51);
+            const std::size_t n = sites.size();
+            DiagramDef def;
+            if (air) def.air_weight = -0.2 / static_cast<double>(n);
+            PowerDiagramBuilder builder;
+            PowerDiagram updated;
+            std::vector<double> weights(n, 0.0);
+            Random random(52);
+            long followed = 0;
+            for (int step = 0; step < 8; ++step) {
+                const double move = (step == 5 ? 0.5 : 0.05) / static_cast<double>(k);   // step 5: far
+                for (Vec2& p : sites) p = p + Vec2{move * random.uniform(-1.0, 1.0), move * random.uniform(-1.0, 1.0)};
+                for (std::size_t i = 0; i < n; ++i) weights[i] = 0.05 * std::sin(3.0 * sites[i].x + step) / static_cast<double>(n);
+                const long before = builder.counts().updates;
+                builder.reset(sites, def);
+                builder.build(weights, updated);
+                followed += builder.counts().updates - before;
+                INFO("step " << step);
+                REQUIRE(first_difference(updated, otfluid::compute_power_diagram(sites, weights, def)).empty());
+                for (double& w : weights) w *= 1.1;   // the next Newton iterate
+                builder.build(weights, updated);
+                REQUIRE(first_difference(updated, otfluid::compute_power_diagram(sites, weights, def)).empty());
+            }
+            CHECK(followed >= 5);
+            CHECK(builder.counts().reinserted > 0);
+        }
+    }
 }
 
 TEST_CASE("Newton solves give bitwise the same weights and diagrams with the update on and off", "[ot][newton][update]") {

@@ -90,6 +90,7 @@ struct KeptTriangulation {
     std::vector<VertexHandle> vertex_of_rank;
     std::vector<double> weight_of_rank;
     bool reusable = false;
+    bool moved = false;   // its sites moved since (reset): the vertices are still at their old points
 };
 
 }  // namespace
@@ -121,12 +122,15 @@ struct CgalDiagramBuilder::Impl {
     int shown = 0;
     std::vector<std::pair<VertexHandle, VertexHandle>> unchecked;  // update_weights' stack of edges
     std::vector<std::pair<VertexHandle, VertexHandle>> flipped;    // its flips, as the edges they made
+    std::vector<VertexHandle> moved_vertices;                       // reset's, by site
+    std::vector<int> removed;                                       // follow_moved_sites' ranks taken out
     DiagramBuildCounts counts;
 
     void reset(std::span<const Vec2> s, const DiagramDef& d);
     void build(std::span<const double> weights, PowerDiagram& out);
     void rebuild(KeptTriangulation& kept);
     bool update_weights(KeptTriangulation& kept);
+    bool follow_moved_sites(KeptTriangulation& kept);
     void undo_flips(KeptTriangulation& kept);
     bool same_sites(std::span<const Vec2> s) const;
     void list_links(const RegularTriangulation& triangulation);
@@ -156,8 +160,16 @@ void CgalDiagramBuilder::Impl::reset(std::span<const Vec2> s, const DiagramDef& 
     near_box = Box{def.box.min - grow, def.box.max + grow};
     // The order and the points depend on the sites alone, the triangulation on them and the weights.
     if (unmoved) return;
-    base = -1;
     const std::size_t n = sites.size();
+    // Moved sites, as many as before (the next time step): the base triangulation stays, each vertex
+    // following its site into the new order, for update_weights to move them and check that nothing folded.
+    const bool follow = d.update_in_place && base >= 0 && n == order.size();
+    if (follow) {
+        moved_vertices.resize(n);
+        for (std::size_t i = 0; i < n; ++i) moved_vertices[i] = kept[base].vertex_of_rank[static_cast<std::size_t>(rank[i])];
+    } else {
+        base = -1;
+    }
     // The order CGAL's range insertion with info uses (Regular_triangulation_2::insert_with_info sorts the
     // indices with the same comparisons): the triangulations are those of the one-shot range insertion,
     // vertex for vertex. Sorting the points with their indices avoids its indirection.
@@ -177,6 +189,15 @@ void CgalDiagramBuilder::Impl::reset(std::span<const Vec2> s, const DiagramDef& 
         order[r] = sorted[r].second;
         rank[order[r]] = static_cast<int>(r);
         ranked_site[r] = sites[order[r]];
+    }
+    if (follow) {
+        KeptTriangulation& kept_base = kept[base];
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::size_t r = static_cast<std::size_t>(rank[i]);
+            kept_base.vertex_of_rank[r] = moved_vertices[i];
+            kept_base.vertex_of_rank[r]->info() = rank[i];
+        }
+        kept_base.moved = true;
     }
 }
 
@@ -329,6 +350,7 @@ void CgalDiagramBuilder::Impl::rebuild(KeptTriangulation& kept) {
     for (auto v = triangulation.finite_vertices_begin(); v != triangulation.finite_vertices_end(); ++v)
         kept.vertex_of_rank[static_cast<std::size_t>(v->info())] = v;
     kept.weight_of_rank = ranked_weight;
+    kept.moved = false;
     kept.reusable = triangulation.dimension() == 2 && triangulation.number_of_hidden_vertices() == 0 &&
                     triangulation.number_of_vertices() == order.size();
 }
@@ -344,8 +366,15 @@ void CgalDiagramBuilder::Impl::rebuild(KeptTriangulation& kept) {
 // more flips than a fresh insertion would be worth.
 bool CgalDiagramBuilder::Impl::update_weights(KeptTriangulation& kept) {
     RegularTriangulation& triangulation = kept.triangulation;
+    removed.clear();
+    if (kept.moved) {
+        // On failure the caller inserts afresh: nothing to undo, the old points are gone.
+        kept.reusable = follow_moved_sites(kept);
+        if (!kept.reusable) return false;
+    }
     for (std::size_t r = 0; r < kept.vertex_of_rank.size(); ++r)
-        kept.vertex_of_rank[r]->set_point(WeightedPoint(points[r], ranked_weight[r]));
+        if (kept.vertex_of_rank[r] != VertexHandle())
+            kept.vertex_of_rank[r]->set_point(WeightedPoint(points[r], ranked_weight[r]));
     const auto in_conflict = [&](FaceHandle f, int i) {
         const VertexHandle opposite = f->neighbor(i)->vertex(triangulation.mirror_index(f, i));
         return triangulation.power_test(f, opposite->point(), true) == CGAL::ON_POSITIVE_SIDE;
@@ -384,7 +413,8 @@ bool CgalDiagramBuilder::Impl::update_weights(KeptTriangulation& kept) {
         if (triangulation.orientation(a->point(), b->point(), d->point()) != CGAL::LEFT_TURN ||
             triangulation.orientation(a->point(), d->point(), c->point()) != CGAL::LEFT_TURN ||
             flipped.size() == most_flips) {
-            undo_flips(kept);
+            if (kept.moved) kept.reusable = false;
+            else undo_flips(kept);
             return false;
         }
         triangulation.tds().flip(f, i);
@@ -395,8 +425,65 @@ bool CgalDiagramBuilder::Impl::update_weights(KeptTriangulation& kept) {
         unchecked.emplace_back(c, a);
     }
     counts.flips += static_cast<long>(flipped.size());
+    // The sites follow_moved_sites took out, inserted into the regular triangulation of the others: CGAL's
+    // insertion keeps it regular, so the result is the regular triangulation of all.
+    for (const int r : removed) {
+        const std::size_t place = static_cast<std::size_t>(r);
+        const VertexHandle v = triangulation.insert(WeightedPoint(points[place], ranked_weight[place]));
+        if (v != VertexHandle()) v->info() = r;
+        kept.vertex_of_rank[place] = v;
+    }
+    counts.reinserted += static_cast<long>(removed.size());
     kept.weight_of_rank = ranked_weight;
+    kept.moved = false;
+    kept.reusable = triangulation.number_of_hidden_vertices() == 0 && triangulation.number_of_vertices() == order.size();
     return true;
+}
+
+// Makes a triangulation whose sites have moved (its vertices still at the old points, their infos already
+// the new ranks) one of the new points, but for a few vertices taken out: every face that the move would
+// turn over or flatten (by CGAL's exact orientation test at the new points) loses its three vertices, and
+// every hull vertex that would no longer be a strict corner of the hull loses itself, by CGAL's removal at
+// the old points, until no face or corner is left to fix; then the hull must go once around (a polygon
+// turning one way whose vertices go up and down in (x, y) order only once is convex). The faces then
+// cover the new hull once, and the vertices can take the new points. The ranks taken out go to `removed`,
+// for update_weights to insert again once the rest is regular. False (give up) after 4 rounds or when
+// more than an eighth of the sites would go.
+bool CgalDiagramBuilder::Impl::follow_moved_sites(KeptTriangulation& kept) {
+    RegularTriangulation& triangulation = kept.triangulation;
+    const auto at = [&](VertexHandle v) -> const Kernel::Point_2& { return points[static_cast<std::size_t>(v->info())]; };
+    removed.clear();
+    thread_local std::vector<VertexHandle> hull, unfit;
+    for (int round = 0;; ++round) {
+        unfit.clear();
+        for (auto f = triangulation.finite_faces_begin(); f != triangulation.finite_faces_end(); ++f)
+            if (CGAL::orientation(at(f->vertex(0)), at(f->vertex(1)), at(f->vertex(2))) != CGAL::LEFT_TURN)
+                for (int k = 0; k < 3; ++k) unfit.push_back(f->vertex(k));
+        // The hull vertices, counter-clockwise around the infinite vertex: clockwise around the hull.
+        hull.clear();
+        auto around = triangulation.incident_vertices(triangulation.infinite_vertex());
+        const auto first = around;
+        do hull.push_back(around); while (++around != first);
+        const std::size_t m = hull.size();
+        int extremes = 0;
+        for (std::size_t k = 0; k < m; ++k) {
+            const Kernel::Point_2& p = at(hull[k]);
+            const Kernel::Point_2& q = at(hull[(k + 1) % m]);
+            const Kernel::Point_2& r = at(hull[(k + 2) % m]);
+            if (CGAL::orientation(p, q, r) != CGAL::RIGHT_TURN) unfit.push_back(hull[(k + 1) % m]);
+            if (CGAL::compare_xy(p, q) != CGAL::compare_xy(q, r)) ++extremes;
+        }
+        if (unfit.empty()) return extremes == 2;
+        std::sort(unfit.begin(), unfit.end(), [](VertexHandle a, VertexHandle b) { return a->info() < b->info(); });
+        unfit.erase(std::unique(unfit.begin(), unfit.end()), unfit.end());
+        if (round == 4 || removed.size() + unfit.size() > order.size() / 8 || m < 4) return false;
+        for (const VertexHandle v : unfit) {
+            removed.push_back(v->info());
+            kept.vertex_of_rank[static_cast<std::size_t>(v->info())] = VertexHandle();
+            triangulation.remove(v);
+        }
+        if (triangulation.dimension() != 2 || triangulation.number_of_hidden_vertices() != 0) return false;
+    }
 }
 
 // Back to the triangulation and the weights update_weights started from: its flips flipped back, last
@@ -426,6 +513,12 @@ void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagr
     } else if (update_weights(kept[base])) {
         ++counts.updates;
         shown = base;
+    } else if (kept[base].moved) {
+        // Moved and given up: nothing to keep.
+        ++counts.fallbacks;
+        shown = 0;
+        rebuild(kept[0]);
+        base = kept[0].reusable ? 0 : -1;
     } else {
         // The base stays, at its own weights, for the next diagram; this one is inserted into the other.
         ++counts.fallbacks;

@@ -87,6 +87,7 @@ struct DiagramBuildCounts {
     long updates = 0;
     long fallbacks = 0;
     long flips = 0;
+    long reinserted = 0;          // moved sites: vertices taken out where the move folded the last one
     double triangulation_ms = 0.0;
 };
 
