@@ -321,6 +321,18 @@ TEST_CASE("moved sites: the last triangulation follows its sites, taking out and
             }
             CHECK(followed >= 5);
             CHECK(builder.counts().reinserted > 0);
+            // A site moved next to another, lighter: its faces turn over, it is taken out, and put back
+            // hidden; the diagrams after that must not start from a triangulation with a hidden site.
+            sites[0] = sites[1] + Vec2{1e-7, 0.0};
+            weights[0] = weights[1] - 1e-3 / static_cast<double>(n);
+            builder.reset(sites, def);
+            builder.build(weights, updated);
+            REQUIRE(first_difference(updated, otfluid::compute_power_diagram(sites, weights, def)).empty());
+            CHECK(updated.cells[0].empty());
+            weights[0] = weights[1] + 1e-3 / static_cast<double>(n);   // and visible again
+            builder.build(weights, updated);
+            CHECK_FALSE(updated.cells[0].empty());
+            REQUIRE(first_difference(updated, otfluid::compute_power_diagram(sites, weights, def)).empty());
         }
     }
 }

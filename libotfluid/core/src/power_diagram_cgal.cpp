@@ -513,6 +513,7 @@ void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagr
     } else if (update_weights(kept[base])) {
         ++counts.updates;
         shown = base;
+        if (!kept[base].reusable) base = -1;   // a site put back after a move came out hidden
     } else if (kept[base].moved) {
         // Moved and given up: nothing to keep.
         ++counts.fallbacks;
