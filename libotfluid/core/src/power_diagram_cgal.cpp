@@ -3,10 +3,11 @@
 //
 // The sites are sorted spatially once (CGAL's spatial_sort, the order its own range insertion uses) and
 // inserted in that order with hints into a fresh triangulation. The triangulation is kept: the next diagram
-// of the same sites (the next Newton iterate, a line-search trial, the next solve at unmoved sites) only
-// changes the weights, which move the lifted points vertically, and is made by flips from the last one
-// (update_weights below, docs/design.md "Power diagrams"); whenever that cannot be trusted, a fresh
-// insertion again. Both give the one regular triangulation of the symbolically perturbed points that
+// of the same sites (the next Newton iterate, a line-search trial) only changes the weights, which move the
+// lifted points vertically, and is made by flips from the last one (update_weights below, docs/design.md
+// "Power diagrams"); at moved sites (the next time step) the vertices follow them, the few whose move would
+// fold the triangulation taken out and put back (follow_moved_sites); whenever that cannot be trusted, a
+// fresh insertion again. Both give the one regular triangulation of the symbolically perturbed points that
 // CGAL's insertion defines, and the cells below depend on the triangulation alone, not on its memory
 // order: an updated diagram is bitwise a rebuilt one. One pass over its edges, in
 // memory order, lists each vertex's neighbours; everything after that works on arrays in insertion order,
