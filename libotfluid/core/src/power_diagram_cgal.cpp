@@ -2,7 +2,14 @@
 // unit that includes CGAL (and where its GPL licence enters otfluid).
 //
 // The sites are sorted spatially once (CGAL's spatial_sort, the order its own range insertion uses) and
-// inserted in that order with hints, each diagram into a fresh triangulation. One pass over its edges, in
+// inserted in that order with hints into a fresh triangulation. The triangulation is kept: the next diagram
+// of the same sites (the next Newton iterate, a line-search trial) only changes the weights, which move the
+// lifted points vertically, and is made by flips from the last one (update_weights below, docs/design.md
+// "Power diagrams"); at moved sites (the next time step) the vertices follow them, the few whose move would
+// fold the triangulation taken out and put back (follow_moved_sites); whenever that cannot be trusted, a
+// fresh insertion again. Both give the one regular triangulation of the symbolically perturbed points that
+// CGAL's insertion defines, and the cells below depend on the triangulation alone, not on its memory
+// order: an updated diagram is bitwise a rebuilt one. One pass over its edges, in
 // memory order, lists each vertex's neighbours; everything after that works on arrays in insertion order,
 // where neighbouring cells are near each other in memory (walking the triangulation around each vertex
 // instead made the cells cost more than the insertion, in cache misses). Each cell is then built from its
@@ -27,6 +34,9 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <chrono>
+#include <cstdint>
 #include <limits>
 #include <numeric>
 #include <utility>
@@ -73,6 +83,18 @@ bool all_collinear(const std::vector<std::pair<Kernel::Point_2, std::size_t>>& p
     return std::all_of(distinct + 1, points.end(), [&](const auto& p) { return CGAL::collinear(a, b, p.first); });
 }
 
+// A regular triangulation kept for the next diagram, its vertices by rank, the weights (by rank) it is
+// regular for, and whether update_weights may start from it: of dimension 2 with every site a vertex (no
+// hidden site, no dropped duplicate). Hidden sites are excluded because CGAL keeps them in lists per face
+// that flips would leave stale.
+struct KeptTriangulation {
+    RegularTriangulation triangulation;
+    std::vector<VertexHandle> vertex_of_rank;
+    std::vector<double> weight_of_rank;
+    bool reusable = false;
+    bool moved = false;   // its sites moved since (reset): the vertices are still at their old points
+};
+
 }  // namespace
 
 struct CgalDiagramBuilder::Impl {
@@ -93,21 +115,63 @@ struct CgalDiagramBuilder::Impl {
     std::vector<Vec2> shared_midpoint;   // aligned with links: the shared edge's midpoint (DiagramDef::edge_midpoints)
     std::vector<std::array<int, 3>> faces;  // vertex ranks counter-clockwise, infinite_vertex for the infinite one
     std::vector<int> fill;
+    // Up to two triangulations of `points`: `base` (-1: none) is the one the next diagram is updated from,
+    // `shown` the one the last diagram's cells came from. The second is only built when an update is given
+    // up (a line-search trial that hides a site): that diagram is inserted afresh into it while the base,
+    // its flips undone, stays for the next trial.
+    KeptTriangulation kept[2];
+    int base = -1;
+    int shown = 0;
+    std::vector<std::pair<VertexHandle, VertexHandle>> unchecked;  // update_weights' stack of edges
+    std::vector<std::pair<VertexHandle, VertexHandle>> flipped;    // its flips, as the edges they made
+    std::vector<VertexHandle> moved_vertices;                       // reset's, by site
+    std::vector<int> removed;                                       // follow_moved_sites' ranks taken out
+    DiagramBuildCounts counts;
 
     void reset(std::span<const Vec2> s, const DiagramDef& d);
     void build(std::span<const double> weights, PowerDiagram& out);
+    void rebuild(KeptTriangulation& kept);
+    bool update_weights(KeptTriangulation& kept);
+    bool follow_moved_sites(KeptTriangulation& kept);
+    void undo_flips(KeptTriangulation& kept);
+    bool same_sites(std::span<const Vec2> s) const;
     void list_links(const RegularTriangulation& triangulation);
     Vec2 circumcentre(int a, int b, int c) const;
     bool dual_polygon(int r, LabelledPolygon& polygon) const;
     void cell_of(int r, Cell& cell, Vec2* obstacle_terms, LabelledPolygon& polygon, LabelledPolygon& scratch);
 };
 
+// Whether `s` holds, bit for bit, the sites of the last reset (then the spatial order and the
+// triangulation stay; -0.0 and 0.0 differ here, as they may in the circumcentres' last bits).
+bool CgalDiagramBuilder::Impl::same_sites(std::span<const Vec2> s) const {
+    if (s.size() != ranked_site.size() || s.empty()) return false;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        const Vec2 old = ranked_site[static_cast<std::size_t>(rank[i])];
+        if (std::bit_cast<std::uint64_t>(old.x) != std::bit_cast<std::uint64_t>(s[i].x) ||
+            std::bit_cast<std::uint64_t>(old.y) != std::bit_cast<std::uint64_t>(s[i].y))
+            return false;
+    }
+    return true;
+}
+
 void CgalDiagramBuilder::Impl::reset(std::span<const Vec2> s, const DiagramDef& d) {
+    const bool unmoved = d.update_in_place && same_sites(s);
     sites = s;
     def = d;
     const Vec2 grow{def.box.width(), def.box.height()};
     near_box = Box{def.box.min - grow, def.box.max + grow};
+    // The order and the points depend on the sites alone, the triangulation on them and the weights.
+    if (unmoved) return;
     const std::size_t n = sites.size();
+    // Moved sites, as many as before (the next time step): the base triangulation stays, each vertex
+    // following its site into the new order, for update_weights to move them and check that nothing folded.
+    const bool follow = d.update_in_place && base >= 0 && n == order.size();
+    if (follow) {
+        moved_vertices.resize(n);
+        for (std::size_t i = 0; i < n; ++i) moved_vertices[i] = kept[base].vertex_of_rank[static_cast<std::size_t>(rank[i])];
+    } else {
+        base = -1;
+    }
     // The order CGAL's range insertion with info uses (Regular_triangulation_2::insert_with_info sorts the
     // indices with the same comparisons): the triangulations are those of the one-shot range insertion,
     // vertex for vertex. Sorting the points with their indices avoids its indirection.
@@ -127,6 +191,15 @@ void CgalDiagramBuilder::Impl::reset(std::span<const Vec2> s, const DiagramDef& 
         order[r] = sorted[r].second;
         rank[order[r]] = static_cast<int>(r);
         ranked_site[r] = sites[order[r]];
+    }
+    if (follow) {
+        KeptTriangulation& kept_base = kept[base];
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::size_t r = static_cast<std::size_t>(rank[i]);
+            kept_base.vertex_of_rank[r] = moved_vertices[i];
+            kept_base.vertex_of_rank[r]->info() = rank[i];
+        }
+        kept_base.moved = true;
     }
 }
 
@@ -261,22 +334,203 @@ void CgalDiagramBuilder::Impl::cell_of(int r, Cell& cell, Vec2* obstacle_terms, 
     finish_cell(polygon, site, weight, def.air_weight, def.keep_boundaries, cell, shared, def.obstacles, obstacle_terms);
 }
 
+// The regular triangulation at ranked_weight from scratch: as Regular_triangulation_2::insert_with_info
+// does it, in the order sorted once.
+void CgalDiagramBuilder::Impl::rebuild(KeptTriangulation& kept) {
+    ++counts.rebuilds;
+    RegularTriangulation& triangulation = kept.triangulation;
+    triangulation.clear();
+    kept.vertex_of_rank.assign(order.size(), VertexHandle());
+    FaceHandle hint;
+    for (std::size_t r = 0; r < order.size(); ++r) {
+        const VertexHandle v = triangulation.insert(WeightedPoint(points[r], ranked_weight[r]), hint);
+        if (v != VertexHandle()) {
+            v->info() = static_cast<int>(r);
+            hint = v->face();
+        }
+    }
+    for (auto v = triangulation.finite_vertices_begin(); v != triangulation.finite_vertices_end(); ++v)
+        kept.vertex_of_rank[static_cast<std::size_t>(v->info())] = v;
+    kept.weight_of_rank = ranked_weight;
+    kept.moved = false;
+    kept.reusable = triangulation.dimension() == 2 && triangulation.number_of_hidden_vertices() == 0 &&
+                    triangulation.number_of_vertices() == order.size();
+}
+
+// A kept triangulation brought to ranked_weight by flips (Lawson's algorithm on the lifted points): the
+// vertices take their new weights, every finite edge whose quadrilateral's fourth point is in conflict
+// with the face on its other side (CGAL's power test, symbolically perturbed as its insertion does it) is
+// flipped, and the four outer edges of each flip are tested again. A triangulation where no edge is in
+// conflict is locally, hence globally, the lower hull of the lifted points: the regular triangulation,
+// unique under the perturbation, so the one a fresh insertion gives. The hull does not move (the points
+// do not). False, with the flips undone, when an edge in conflict cannot be flipped (its quadrilateral is
+// not strictly convex: a site would have to become hidden, or the flips would pass through one) or after
+// more flips than a fresh insertion would be worth.
+bool CgalDiagramBuilder::Impl::update_weights(KeptTriangulation& kept) {
+    RegularTriangulation& triangulation = kept.triangulation;
+    removed.clear();
+    if (kept.moved) {
+        // On failure the caller inserts afresh: nothing to undo, the old points are gone.
+        kept.reusable = follow_moved_sites(kept);
+        if (!kept.reusable) return false;
+    }
+    for (std::size_t r = 0; r < kept.vertex_of_rank.size(); ++r)
+        if (kept.vertex_of_rank[r] != VertexHandle())
+            kept.vertex_of_rank[r]->set_point(WeightedPoint(points[r], ranked_weight[r]));
+    const auto in_conflict = [&](FaceHandle f, int i) {
+        const VertexHandle opposite = f->neighbor(i)->vertex(triangulation.mirror_index(f, i));
+        return triangulation.power_test(f, opposite->point(), true) == CGAL::ON_POSITIVE_SIDE;
+    };
+    // Every edge between two finite faces once, from the face on the left of its lower-ranked end to its
+    // higher-ranked one.
+    unchecked.clear();
+    flipped.clear();
+    for (auto f = triangulation.finite_faces_begin(); f != triangulation.finite_faces_end(); ++f) {
+        for (int i = 0; i < 3; ++i) {
+            const VertexHandle from = f->vertex(RegularTriangulation::ccw(i));
+            const VertexHandle to = f->vertex(RegularTriangulation::cw(i));
+            if (from->info() > to->info() || triangulation.is_infinite(f->neighbor(i))) continue;
+            if (in_conflict(f, i)) unchecked.emplace_back(from, to);
+        }
+    }
+    // Flipping a few per cent of the edges costs less than inserting every point; beyond that, insert.
+    const std::size_t most_flips = order.size() / 2;
+    while (!unchecked.empty()) {
+        const auto [u, v] = unchecked.back();
+        unchecked.pop_back();
+        FaceHandle f;
+        int i = 0;
+        if (!triangulation.is_edge(u, v, f, i)) continue;  // flipped away since it was queued
+        if (triangulation.is_infinite(f)) {
+            const FaceHandle other = f->neighbor(i);
+            i = triangulation.mirror_index(f, i);
+            f = other;
+        }
+        if (triangulation.is_infinite(f->neighbor(i)) || !in_conflict(f, i)) continue;  // a hull edge stays
+        // f = (a, b, c) counter-clockwise, the edge b c, d across it: the flip makes (a, b, d) and (a, d, c).
+        const VertexHandle a = f->vertex(i);
+        const VertexHandle b = f->vertex(RegularTriangulation::ccw(i));
+        const VertexHandle c = f->vertex(RegularTriangulation::cw(i));
+        const VertexHandle d = f->neighbor(i)->vertex(triangulation.mirror_index(f, i));
+        if (triangulation.orientation(a->point(), b->point(), d->point()) != CGAL::LEFT_TURN ||
+            triangulation.orientation(a->point(), d->point(), c->point()) != CGAL::LEFT_TURN ||
+            flipped.size() == most_flips) {
+            if (kept.moved) kept.reusable = false;
+            else undo_flips(kept);
+            return false;
+        }
+        triangulation.tds().flip(f, i);
+        flipped.emplace_back(a, d);
+        unchecked.emplace_back(a, b);
+        unchecked.emplace_back(b, d);
+        unchecked.emplace_back(d, c);
+        unchecked.emplace_back(c, a);
+    }
+    counts.flips += static_cast<long>(flipped.size());
+    // The sites follow_moved_sites took out, inserted into the regular triangulation of the others: CGAL's
+    // insertion keeps it regular, so the result is the regular triangulation of all.
+    for (const int r : removed) {
+        const std::size_t place = static_cast<std::size_t>(r);
+        const VertexHandle v = triangulation.insert(WeightedPoint(points[place], ranked_weight[place]));
+        if (v != VertexHandle()) v->info() = r;
+        kept.vertex_of_rank[place] = v;
+    }
+    counts.reinserted += static_cast<long>(removed.size());
+    kept.weight_of_rank = ranked_weight;
+    kept.moved = false;
+    kept.reusable = triangulation.number_of_hidden_vertices() == 0 && triangulation.number_of_vertices() == order.size();
+    return true;
+}
+
+// Makes a triangulation whose sites have moved (its vertices still at the old points, their infos already
+// the new ranks) one of the new points, but for a few vertices taken out: every face that the move would
+// turn over or flatten (by CGAL's exact orientation test at the new points) loses its three vertices, and
+// every hull vertex that would no longer be a strict corner of the hull loses itself, by CGAL's removal at
+// the old points, until no face or corner is left to fix; then the hull must go once around (a polygon
+// turning one way whose vertices go up and down in (x, y) order only once is convex). The faces then
+// cover the new hull once, and the vertices can take the new points. The ranks taken out go to `removed`,
+// for update_weights to insert again once the rest is regular. False (give up) after 4 rounds or when
+// more than an eighth of the sites would go.
+bool CgalDiagramBuilder::Impl::follow_moved_sites(KeptTriangulation& kept) {
+    RegularTriangulation& triangulation = kept.triangulation;
+    const auto at = [&](VertexHandle v) -> const Kernel::Point_2& { return points[static_cast<std::size_t>(v->info())]; };
+    removed.clear();
+    thread_local std::vector<VertexHandle> hull, unfit;
+    for (int round = 0;; ++round) {
+        unfit.clear();
+        for (auto f = triangulation.finite_faces_begin(); f != triangulation.finite_faces_end(); ++f)
+            if (CGAL::orientation(at(f->vertex(0)), at(f->vertex(1)), at(f->vertex(2))) != CGAL::LEFT_TURN)
+                for (int k = 0; k < 3; ++k) unfit.push_back(f->vertex(k));
+        // The hull vertices, counter-clockwise around the infinite vertex: clockwise around the hull.
+        hull.clear();
+        auto around = triangulation.incident_vertices(triangulation.infinite_vertex());
+        const auto first = around;
+        do hull.push_back(around); while (++around != first);
+        const std::size_t m = hull.size();
+        int extremes = 0;
+        for (std::size_t k = 0; k < m; ++k) {
+            const Kernel::Point_2& p = at(hull[k]);
+            const Kernel::Point_2& q = at(hull[(k + 1) % m]);
+            const Kernel::Point_2& r = at(hull[(k + 2) % m]);
+            if (CGAL::orientation(p, q, r) != CGAL::RIGHT_TURN) unfit.push_back(hull[(k + 1) % m]);
+            if (CGAL::compare_xy(p, q) != CGAL::compare_xy(q, r)) ++extremes;
+        }
+        if (unfit.empty()) return extremes == 2;
+        std::sort(unfit.begin(), unfit.end(), [](VertexHandle a, VertexHandle b) { return a->info() < b->info(); });
+        unfit.erase(std::unique(unfit.begin(), unfit.end()), unfit.end());
+        if (round == 4 || removed.size() + unfit.size() > order.size() / 8 || m < 4) return false;
+        for (const VertexHandle v : unfit) {
+            removed.push_back(v->info());
+            kept.vertex_of_rank[static_cast<std::size_t>(v->info())] = VertexHandle();
+            triangulation.remove(v);
+        }
+        if (triangulation.dimension() != 2 || triangulation.number_of_hidden_vertices() != 0) return false;
+    }
+}
+
+// Back to the triangulation and the weights update_weights started from: its flips flipped back, last
+// first (each undone flip's quadrilateral is the convex one it was made in).
+void CgalDiagramBuilder::Impl::undo_flips(KeptTriangulation& kept) {
+    RegularTriangulation& triangulation = kept.triangulation;
+    for (auto edge = flipped.rbegin(); edge != flipped.rend(); ++edge) {
+        FaceHandle f;
+        int i = 0;
+        [[maybe_unused]] const bool found = triangulation.is_edge(edge->first, edge->second, f, i);
+        CGAL_assertion(found);
+        triangulation.tds().flip(f, i);
+    }
+    for (std::size_t r = 0; r < kept.vertex_of_rank.size(); ++r)
+        kept.vertex_of_rank[r]->set_point(WeightedPoint(points[r], kept.weight_of_rank[r]));
+}
+
 void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagram& out) {
     const int n = static_cast<int>(sites.size());
     ranked_weight.resize(sites.size());
     for (std::size_t r = 0; r < sites.size(); ++r) ranked_weight[r] = weights[order[r]];
-    RegularTriangulation triangulation;
-    {
-        // As Regular_triangulation_2::insert_with_info does it, in the order sorted once.
-        FaceHandle hint;
-        for (std::size_t r = 0; r < order.size(); ++r) {
-            const VertexHandle v = triangulation.insert(WeightedPoint(points[r], ranked_weight[r]), hint);
-            if (v != VertexHandle()) {
-                v->info() = static_cast<int>(r);
-                hint = v->face();
-            }
-        }
+    const auto start = std::chrono::steady_clock::now();
+    if (!def.update_in_place || base < 0) {
+        rebuild(kept[0]);
+        shown = 0;
+        base = def.update_in_place && kept[0].reusable ? 0 : -1;
+    } else if (update_weights(kept[base])) {
+        ++counts.updates;
+        shown = base;
+        if (!kept[base].reusable) base = -1;   // a site put back after a move came out hidden
+    } else if (kept[base].moved) {
+        // Moved and given up: nothing to keep.
+        ++counts.fallbacks;
+        shown = 0;
+        rebuild(kept[0]);
+        base = kept[0].reusable ? 0 : -1;
+    } else {
+        // The base stays, at its own weights, for the next diagram; this one is inserted into the other.
+        ++counts.fallbacks;
+        shown = 1 - base;
+        rebuild(kept[shown]);
+        if (kept[shown].reusable) base = shown;
     }
+    counts.triangulation_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    const RegularTriangulation& triangulation = kept[shown].triangulation;
     // Sites with no vertex (hidden, or an exact duplicate CGAL dropped) keep an empty cell.
     visible.assign(sites.size(), 0);
     for (auto v = triangulation.finite_vertices_begin(); v != triangulation.finite_vertices_end(); ++v)
@@ -332,6 +586,7 @@ CgalDiagramBuilder::CgalDiagramBuilder(CgalDiagramBuilder&&) noexcept = default;
 CgalDiagramBuilder& CgalDiagramBuilder::operator=(CgalDiagramBuilder&&) noexcept = default;
 void CgalDiagramBuilder::reset(std::span<const Vec2> sites, const DiagramDef& def) { impl_->reset(sites, def); }
 void CgalDiagramBuilder::build(std::span<const double> weights, PowerDiagram& out) { impl_->build(weights, out); }
+DiagramBuildCounts CgalDiagramBuilder::counts() const { return impl_->counts; }
 
 PowerDiagram compute_power_diagram_cgal(std::span<const Vec2> sites, std::span<const double> weights,
                                         const DiagramDef& def) {
