@@ -124,11 +124,25 @@ fi
 # The medians per (section, case, n) and build, and baseline / this.
 /usr/bin/python3 -s - "$runs_csv" "$summary_csv" <<'EOF'
 import csv, statistics, sys
+from datetime import datetime, timedelta
 rows = list(csv.DictReader(open(sys.argv[1])))
-cases = {}
+# The runs file keeps every run of every commit; each case's medians are those of its newest measurement:
+# the runs of the newest commit measured for it, and the baseline's runs interleaved with them (within ten
+# minutes of their span), never a mix of older sessions under another load.
+when = lambda r: datetime.strptime(r["date"], "%Y-%m-%dT%H:%M:%SZ")
+grouped = {}
 for r in rows:
-    key = (r["section"], r["case"].split(" step ")[0], r["n"])
-    cases.setdefault(key, {"baseline": [], "this": []})[r["build"]].append(r)
+    grouped.setdefault((r["section"], r["case"].split(" step ")[0], r["n"]), []).append(r)
+cases = {}
+for key, rs in grouped.items():
+    mine = [r for r in rs if r["build"] == "this"]
+    if not mine:
+        continue
+    newest = max(mine, key=when)["commit"]
+    mine = [r for r in mine if r["commit"] == newest]
+    start, end = min(map(when, mine)) - timedelta(minutes=10), max(map(when, mine)) + timedelta(minutes=10)
+    base = [r for r in rs if r["build"] == "baseline" and start <= when(r) <= end]
+    cases[key] = {"baseline": base, "this": mine}
 def med(rs, field):
     vals = [float(r[field]) for r in rs if r[field] not in ("", None)]
     return statistics.median(vals) if vals else None

@@ -70,6 +70,12 @@ struct Link {
     int next_rank = infinite_vertex;
 };
 
+// Above this many sites no triangulation is kept between diagrams (DiagramDef::update_in_place is then off):
+// a kept triangulation costs about 300 bytes a site while the solve factorises, and a second one as much
+// again; at 10⁶ uniform sites they lifted a cold solve's peak from 1.489·10⁹ to 1.943·10⁹ bytes, past the
+// 1.5·10⁹ of issue 18 (docs/benchmarks.md). The limit of the kept CHOLMOD copy, for the same reason.
+constexpr std::size_t max_update_sites = 400'000;
+
 // Whether every point lies on one line, by CGAL's exact orientation test. Then the triangulation has
 // dimension 1, where CGAL's point location ignores the hint and scans every edge (march_locate_1D) unless
 // the new point lies beyond the ends: inserted in their order along the line, each site is found at an end
@@ -155,9 +161,15 @@ bool CgalDiagramBuilder::Impl::same_sites(std::span<const Vec2> s) const {
 }
 
 void CgalDiagramBuilder::Impl::reset(std::span<const Vec2> s, const DiagramDef& d) {
-    const bool unmoved = d.update_in_place && same_sites(s);
-    sites = s;
     def = d;
+    def.update_in_place = d.update_in_place && s.size() <= max_update_sites;
+    if (!def.update_in_place && base >= 0) {
+        // From updating to not (a larger N): the triangulations kept for updates go now, not at the next build.
+        for (KeptTriangulation& k : kept) k = KeptTriangulation{};
+        base = -1;
+    }
+    const bool unmoved = def.update_in_place && same_sites(s);
+    sites = s;
     const Vec2 grow{def.box.width(), def.box.height()};
     near_box = Box{def.box.min - grow, def.box.max + grow};
     // The order and the points depend on the sites alone, the triangulation on them and the weights.
@@ -165,7 +177,7 @@ void CgalDiagramBuilder::Impl::reset(std::span<const Vec2> s, const DiagramDef& 
     const std::size_t n = sites.size();
     // Moved sites, as many as before (the next time step): the base triangulation stays, each vertex
     // following its site into the new order, for update_weights to move them and check that nothing folded.
-    const bool follow = d.update_in_place && base >= 0 && n == order.size();
+    const bool follow = def.update_in_place && base >= 0 && n == order.size();
     if (follow) {
         moved_vertices.resize(n);
         for (std::size_t i = 0; i < n; ++i) moved_vertices[i] = kept[base].vertex_of_rank[static_cast<std::size_t>(rank[i])];
@@ -536,6 +548,8 @@ void CgalDiagramBuilder::Impl::build(std::span<const double> weights, PowerDiagr
     for (auto v = triangulation.finite_vertices_begin(); v != triangulation.finite_vertices_end(); ++v)
         visible[static_cast<std::size_t>(v->info())] = 1;
     list_links(triangulation);
+    // Not updating: nothing reads the triangulation again, and the solve's factorisation comes next.
+    if (!def.update_in_place) kept[0] = KeptTriangulation{};
     shared_length.assign(links.size(), no_shared_edge);
     if (def.edge_midpoints) shared_midpoint.resize(links.size());
     else shared_midpoint = {};
