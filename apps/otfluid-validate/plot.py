@@ -394,11 +394,11 @@ if arch:
     out.append("### Archimedes: a block held under water (V7)\n")
     out.append(table(["start", "N", "ε", "dt", "set-up s", "wall s", "mean F_x / ρgA", "mean F_y error",
                       "spread of F_y / ρgA", "KE/PE at the end"],
-                     [[r.get("start", "none"), r["particles"], g(r["epsilon"]), g(r["dt"]), g(r["setup_seconds"]),
+                     [[r["start"], r["particles"], g(r["epsilon"]), g(r["dt"]), g(r["setup_seconds"]),
                        g(r["seconds"]), pct(r["force_x_relative"]), pct(r["force_y_error"]), g(r["force_y_spread"]),
                        g(r["kinetic_ratio"])] for r in arch]))
-    for start in sorted({r.get("start", "none") for r in arch}):
-        rows = [r for r in arch if r.get("start", "none") == start]
+    for start in sorted({r["start"] for r in arch}):
+        rows = [r for r in arch if r["start"] == start]
         if len(rows) > 1:
             out.append(f"\n|Mean force error| against N, start {start}: order {order(rows, 'force_y_error'):.2f} in N.\n")
     for r in arch:
@@ -407,7 +407,7 @@ if arch:
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
     groups = defaultdict(list)
     for r in arch_series:
-        groups[(r.get("start", "none"), int(r["particles"]))].append(r)
+        groups[(r["start"], int(r["particles"]))].append(r)
     buoyancy = 9.81 * 0.02
     for (start, n), rows in sorted(groups.items()):
         t = [num(r, "time") for r in rows]

@@ -331,6 +331,10 @@ FlowPressure flow_pressure(const PowerDiagram& diagram, std::span<const Vec2> si
 
 namespace {
 
+// Where the settlings of (I6) and (I7) stop: 10⁻⁶ h of a site is 10⁻⁶ h/ε² of acceleration, far below the
+// discretisation of a (I5).
+constexpr double settled_residual = 1e-6;
+
 // (I7): a fluid at rest among obstacles. Its acceleration is 0 whatever the obstacles' shapes, so the springs
 // hold d_i = −ε² ρ_i g everywhere and no Poisson problem is needed (flow_pressure's has no obstacle faces):
 // the sites settle to x = c(x) − d by the iteration of (I6), in one pass since d does not depend on them.
@@ -341,21 +345,12 @@ PressurisedStart start_at_rest_among_obstacles(std::vector<Vec2>& positions, std
     const auto moving = [](const VelocityGradient& d) { return d.xx != 0.0 || d.xy != 0.0 || d.yx != 0.0 || d.yy != 0.0; };
     if (std::any_of(gradients.begin(), gradients.end(), moving))
         throw Error("pressurised start: with obstacles only a fluid at rest is supported (its velocity gradient is not 0)");
-    if (std::any_of(def.tensions.begin(), def.tensions.end(), [](double s) { return s > 0.0; }))
-        throw Error("pressurised start: surface tension with obstacles is not supported");
     const double eps2 = def.epsilon * def.epsilon;
     std::vector<Vec2> offsets(positions.size());
     for (std::size_t i = 0; i < offsets.size(); ++i) offsets[i] = -(eps2 * densities[i]) * def.gravity;
-    const auto fixed_offsets = [&](const OtResult&, std::span<const Vec2>, std::span<Vec2> out) {
-        std::copy(offsets.begin(), offsets.end(), out.begin());
-        return true;
-    };
-    OtDef settle_def = def.ot;
-    settle_def.keep_boundaries = false;
     PressurisedStart start;
-    // 10⁻⁶ h, as the passes of (I6) below.
-    start.settling = detail::settle_to_offsets(positions, weights, target_areas, settle_def, def.max_iterations,
-                                               fixed_offsets, 1e-6);
+    start.settling = detail::settle_to_offsets(positions, weights, target_areas, def.ot, def.max_iterations, offsets,
+                                               settled_residual);
     start.flow.accelerations.assign(positions.size(), Vec2{});
     return start;
 }
@@ -366,7 +361,14 @@ PressurisedStart pressurised_start(std::vector<Vec2>& positions, std::vector<dou
                                    std::span<const double> target_areas, std::span<const double> densities,
                                    std::span<const VelocityGradient> gradients, const PressurisedStartDef& def) {
     if (!(def.epsilon > 0.0) || !std::isfinite(def.epsilon)) throw Error("pressurised start: ε must be positive");
-    if (!def.ot.obstacles.empty()) return start_at_rest_among_obstacles(positions, weights, target_areas, densities, gradients, def);
+    if (!def.tensions.empty() && def.tensions.size() != positions.size())
+        throw Error("pressurised start: " + std::to_string(def.tensions.size()) + " surface tensions for " +
+                    std::to_string(positions.size()) + " particles");
+    const bool capillary = std::any_of(def.tensions.begin(), def.tensions.end(), [](double s) { return s > 0.0; });
+    if (!def.ot.obstacles.empty()) {
+        if (capillary) throw Error("pressurised start: surface tension with obstacles is not supported");
+        return start_at_rest_among_obstacles(positions, weights, target_areas, densities, gradients, def);
+    }
     // The pressure and acceleration on the OT diagram at the current sites (boundaries kept for (I4)-(I5)).
     OtDef flow_def = def.ot;
     flow_def.keep_boundaries = true;
@@ -391,33 +393,21 @@ PressurisedStart pressurised_start(std::vector<Vec2>& positions, std::vector<dou
     // offsets pin the outline to the one whose pressure they hold; a second pass takes a from the settled
     // diagram (the layout's has air inside, (I4)).
     constexpr int passes = 2;
-    // 10⁻⁶ h of a site is 10⁻⁶ h/ε² of acceleration: far below the discretisation of a (I5).
-    constexpr double target_residual = 1e-6;
     const double eps2 = def.epsilon * def.epsilon;
-    if (!def.tensions.empty() && def.tensions.size() != positions.size())
-        throw Error("pressurised start: " + std::to_string(def.tensions.size()) + " surface tensions for " +
-                    std::to_string(positions.size()) + " particles");
-    const bool capillary = std::any_of(def.tensions.begin(), def.tensions.end(), [](double s) { return s > 0.0; });
     // 10⁻³ h: the balance with the surface force is a minimum found by damped steps (D4), which creep
     // below that where a few cells sit near tangent circles; 10⁻³ h left a kinetic energy below 10⁻⁵ of the
     // surface's on the disk of (D5).
     constexpr double capillary_residual = 1e-3;
     std::vector<Vec2> offsets(positions.size());
-    OtDef settle_def = def.ot;
-    settle_def.keep_boundaries = false;
     int iterations = 0;
     for (int pass = 0; pass < passes; ++pass) {
         if (!flow_at(positions)) return start;
         for (std::size_t i = 0; i < offsets.size(); ++i)
             offsets[i] = (eps2 * densities[i]) * (start.flow.accelerations[i] - def.gravity);
-        const auto fixed_offsets = [&](const OtResult&, std::span<const Vec2>, std::span<Vec2> out) {
-            std::copy(offsets.begin(), offsets.end(), out.begin());
-            return true;
-        };
         start.settling = capillary
                              ? capillary_rest(positions, weights, target_areas, densities, offsets, def, capillary_residual)
-                             : detail::settle_to_offsets(positions, weights, target_areas, settle_def,
-                                                         def.max_iterations, fixed_offsets, target_residual);
+                             : detail::settle_to_offsets(positions, weights, target_areas, def.ot, def.max_iterations,
+                                                         offsets, settled_residual);
         iterations += start.settling.iterations;
         start.settling.iterations = iterations;
         if (!start.settling.warning.empty()) return start;

@@ -141,26 +141,23 @@ StackSettling settle_to_rest(std::vector<Vec2>& positions, std::vector<double>& 
                              int max_iterations) {
     // The fixed point of x ← G(x) = c(x) − s ŷ (eq. (H9)) is the rest state: every particle its sag below
     // its cell's centroid: the offsets d_i = s_i ŷ of settle_to_offsets, the same whatever the diagram.
-    OtDef def = ot_def;
-    def.keep_boundaries = false;
-    const auto sag_offsets = [&](const OtResult&, std::span<const Vec2>, std::span<Vec2> offsets) {
-        for (std::size_t i = 0; i < offsets.size(); ++i) offsets[i] = Vec2{0.0, sags[i]};
-        return true;
-    };
-    return detail::settle_to_offsets(positions, weights, target_areas, def, max_iterations, sag_offsets);
+    std::vector<Vec2> offsets(sags.size());
+    for (std::size_t i = 0; i < offsets.size(); ++i) offsets[i] = Vec2{0.0, sags[i]};
+    return detail::settle_to_offsets(positions, weights, target_areas, ot_def, max_iterations, offsets);
 }
 
 namespace detail {
 
 StackSettling settle_to_offsets(std::vector<Vec2>& positions, std::vector<double>& weights,
                                 std::span<const double> target_areas, const OtDef& ot_def, int max_iterations,
-                                const SiteOffsets& offsets_of, double target_residual) {
+                                std::span<const Vec2> offsets, double target_residual) {
     // The fixed point of x ← G(x) = c(x) − d(x): every particle its offset below its cell's centroid (eq.
     // (H9), (I6)). Accelerated by Anderson mixing; restarted from the best iterate when a step makes things
     // worse or its solve fails. Centroids are as accurate as the areas, hence the tight solves.
     StackSettling settling;
     // Newton whatever the run's method: L-BFGS stops near 1e-8 (docs/math.md (T4)), short of these solves.
     OtDef def = ot_def;
+    def.keep_boundaries = false;
     def.solver.method = OtMethod::newton;
     def.solver.tolerance = std::min(def.solver.tolerance, 1e-11);
     OtSolver solver;
@@ -175,12 +172,10 @@ StackSettling settle_to_offsets(std::vector<Vec2>& positions, std::vector<double
     std::vector<double> best_weights = weights;
     double best = std::numeric_limits<double>::infinity();
     std::vector<double> g(2 * n), f(2 * n);
-    std::vector<Vec2> offsets(n);
     for (;; ++settling.iterations) {
         const OtResult ot = solver.solve(positions, target_areas, def, weights);
         double residual = std::numeric_limits<double>::infinity();
-        const bool solved = ot.converged() && offsets_of(ot, positions, offsets);
-        if (solved) {
+        if (ot.converged()) {
             residual = 0.0;
             for (std::size_t i = 0; i < n; ++i) {
                 const Vec2 target = ot.diagram.cells[i].centroid - offsets[i];
@@ -191,8 +186,7 @@ StackSettling settle_to_offsets(std::vector<Vec2>& positions, std::vector<double
                 residual = std::max(residual, norm(target - positions[i]) / h);
             }
         } else if (settling.iterations == 0) {
-            settling.warning = ot.converged() ? "the offsets of the first iterate could not be computed"
-                                              : "the OT solve " + std::string(to_string(ot.status)) + ": " + ot.reason;
+            settling.warning = "the OT solve " + std::string(to_string(ot.status)) + ": " + ot.reason;
             return settling;
         }
         if (residual < best) {
