@@ -13,6 +13,7 @@
 #include <numbers>
 
 #include "otfluid/format.hpp"
+#include "otfluid/surface_tension.hpp"
 #include "validate.hpp"
 
 namespace otfluid_validate {
@@ -89,7 +90,7 @@ void case_capillary_waves(const CaseOptions& options) {
             // The springs' ω dt = 0.25 and the cell-size capillary wave's ω dt ≤ 0.5 (C9).
             double dt = 0.25 * epsilon * std::sqrt(density);
             if (sigma > 0.0)
-                dt = std::min(dt, 0.5 * std::sqrt(density * h * h * h / (std::pow(std::numbers::pi, 3) * sigma)));
+                dt = std::min(dt, 0.5 * otfluid::capillary_wave_time(density, h, sigma));
             const otfluid::SceneDef scene = otfluid::parse_scene(scene_text(n, epsilon, dt, sigma), "capillary-waves");
             Wave wave;
             otfluid::Simulation simulation = timed_simulation(scene, wave.setup);

@@ -37,8 +37,7 @@ constexpr double density = 1.0;
 // The step of (C9): the springs' ω dt = 0.25, and the cell-size capillary wave's ω dt ≤ 0.25.
 double step_for(long particles, double epsilon, double tension) {
     const double h = std::sqrt(std::numbers::pi * radius * radius / static_cast<double>(particles));
-    const double pi3 = std::numbers::pi * std::numbers::pi * std::numbers::pi;
-    return std::min(0.25 * epsilon * std::sqrt(density), 0.25 * std::sqrt(density * h * h * h / (pi3 * tension)));
+    return std::min(0.25 * epsilon * std::sqrt(density), 0.25 * otfluid::capillary_wave_time(density, h, tension));
 }
 
 otfluid::SceneDef drop_scene(long particles, double epsilon, double tension) {

@@ -100,8 +100,7 @@ StackSettling capillary_rest(std::vector<Vec2>& positions, std::vector<double>& 
     const double h = std::sqrt(area / static_cast<double>(std::max<std::size_t>(n, 1)));
     const double eps2 = def.epsilon * def.epsilon;
     // The fastest mode (D4): the springs' 1/(ε√ρ) or the cell-size capillary wave's sqrt(σ π³/(ρ h³)).
-    const double pi3 = std::numbers::pi * std::numbers::pi * std::numbers::pi;
-    const double omega = std::max(1.0 / (def.epsilon * std::sqrt(rho_min)), std::sqrt(sigma_max * pi3 / (rho_min * h * h * h)));
+    const double omega = 1.0 / std::min(def.epsilon * std::sqrt(rho_min), capillary_wave_time(rho_min, h, sigma_max));
     // Symplectic Euler is stable for ω dt < 2; 1.5 took the fewest iterations on a disk of 300 (D4).
     const double dt_max = 1.5 / omega, dt_min = 1e-4 / omega;
     // FIRE's constants as its authors give them.

@@ -290,4 +290,9 @@ double surface_energy_of(const StepperDef& def, std::span<const int> fluid, cons
     return energy;
 }
 
+double capillary_wave_time(double density, double cell_size, double tension) {
+    const double h = cell_size;
+    return std::sqrt(density * h * h * h / (std::numbers::pi * std::numbers::pi * std::numbers::pi * tension));
+}
+
 }  // namespace otfluid

@@ -18,6 +18,7 @@
 #include "otfluid/format.hpp"
 #include "otfluid/initial_state.hpp"
 #include "otfluid/scene.hpp"
+#include "otfluid/surface_tension.hpp"
 #include "scene_internal.hpp"
 #include "scene_schema.hpp"
 
@@ -912,8 +913,7 @@ Simulation make_simulation(const SceneDef& scene) {
         const FluidDef& fluid = scene.fluids[f];
         if (!(fluid.surface_tension > 0.0)) continue;
         const double h = std::sqrt(fluid.area() / static_cast<double>(fluid.particles));
-        const double inverse_omega =
-            std::sqrt(fluid.density * h * h * h / (std::numbers::pi * std::numbers::pi * std::numbers::pi * fluid.surface_tension));
+        const double inverse_omega = capillary_wave_time(fluid.density, h, fluid.surface_tension);
         if (scene.simulation.dt > inverse_omega)
             add_warning(simulation.setup, detail::fluid_key(f) + ".surface_tension = " + detail::format_number(fluid.surface_tension) +
                                               ": simulation.dt = " + detail::format_number(scene.simulation.dt) +

@@ -56,4 +56,8 @@ struct SurfaceEnergy {
                                                        std::span<const Vec2> sites, std::span<const double> target_areas,
                                                        const OtDef& def, std::span<const double> tension);
 
+// 1/ω = sqrt(ρh³/(π³σ)) of the fastest capillary wave cells of size h carry, k = π/h in ω² = σk³/ρ
+// (docs/math.md, (C9)): the time an explicit step of the surface's force must resolve. σ > 0.
+[[nodiscard]] double capillary_wave_time(double density, double cell_size, double tension);
+
 }  // namespace otfluid
